@@ -1,0 +1,215 @@
+"""The simulated demonstrator as a Drake diagram, and the rendering of a take with its ground truth.
+
+Diagram (``build_demonstrator_diagram``)::
+
+    gesture_source (joint angles at t) -> joints_to_poses (MultibodyPositionToGeometryPose)
+      -> scene_graph -> camera (RgbdSensor, VTK "main" renderer) -> sensor_noise -> color_image
+                     -> hand_camera (RgbdSensor, VTK "hand_only" renderer: the right hand alone)
+
+The diagram is kinematic: the arm is posed, not simulated, so any consumer that samples ``color_image``
+at the take's frame times (a periodic event at ``fps``, or ``render_take`` below) sees the take's frames.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import (ClippingRange, ColorRenderCamera, DepthRange, DepthRenderCamera,
+                              MakeRenderEngineVtk, PerceptionProperties, RenderCameraCore,
+                              RenderEngineVtkParams, RenderLabel, Rgba, Role, SceneGraph, LightParameter)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+from pydrake.systems.sensors import CameraInfo, RgbdSensor
+
+from gest_drake.core.camera import intrinsics, project
+from gest_drake.robot.models import configure_parser
+from gest_drake.demonstrator.body import HAND_ONLY_RENDERER, MAIN_RENDERER, clutter_sdf, demonstrator_sdf
+from gest_drake.demonstrator.gestures import joint_trajectory
+from gest_drake.demonstrator.take import TakeSpec
+from gest_drake.systems.gesture_source import GestureJointSource
+from gest_drake.systems.image_noise import ImageNoise
+
+# Render labels of the label image.
+HAND_LABEL, FACE_LABEL, OTHER_SKIN_LABEL, BODY_LABEL, ROOM_LABEL = 1, 2, 3, 4, 5
+
+
+def _label_of(name: str) -> int:
+    role = name.split("::")[-1]
+    if role == "hand":
+        return HAND_LABEL
+    if role == "skin_face":
+        return FACE_LABEL
+    if role.startswith("skin_"):
+        return OTHER_SKIN_LABEL
+    if role == "wall" or role.startswith("clutter_"):
+        return ROOM_LABEL
+    return BODY_LABEL
+
+
+def camera_pose(spec: TakeSpec) -> RigidTransform:
+    """X_WC: the camera (Drake camera frame: X right, Y down, Z forward) looking at ``spec.look_at``."""
+    yaw, pitch = spec.camera_yaw, spec.camera_pitch
+    back = np.array([np.sin(yaw) * np.cos(pitch), -np.cos(yaw) * np.cos(pitch), np.sin(pitch)])
+    position = np.asarray(spec.look_at) + spec.camera_distance * back
+    forward = -back
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    return RigidTransform(RotationMatrix(np.column_stack([right, down, forward])), position)
+
+
+@dataclass
+class DemonstratorDiagram:
+    """The built diagram and what a caller needs to interpret its outputs."""
+
+    diagram: object
+    plant: MultibodyPlant          # kinematic model of the demonstrator (not simulated)
+    scene_graph: SceneGraph
+    camera: RgbdSensor
+    hand_camera: RgbdSensor
+    X_WC: RigidTransform
+    K: np.ndarray                  # camera intrinsics (3 x 3)
+
+
+def _renderer_params(spec: TakeSpec) -> RenderEngineVtkParams:
+    params = RenderEngineVtkParams()
+    params.default_clear_color = list(spec.background_rgb)
+    light = Rgba(*spec.light_rgb, 1.0)
+    params.lights = [
+        LightParameter(type="directional", frame="world", color=light, intensity=spec.key_light_intensity,
+                       direction=list(spec.key_light_direction)),
+        LightParameter(type="directional", frame="camera", color=light, intensity=spec.fill_light_intensity,
+                       direction=[0.0, 0.0, 1.0]),
+    ]
+    return params
+
+
+def build_demonstrator_diagram(spec: TakeSpec) -> DemonstratorDiagram:
+    """Builds the demonstrator diagram of ``spec``; exported ports: ``color_image`` (ImageRgba8U, with
+    sensor noise), ``label_image`` and ``hand_only_label_image`` (ImageLabel16I), ``joint_angles`` (6)."""
+    builder = DiagramBuilder()
+    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+    plant = MultibodyPlant(0.0)
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    parser = Parser(plant)
+    configure_parser(parser)
+    parser.AddModelsFromString(
+        demonstrator_sdf(spec.arm_scale, spec.body_scale, spec.hand_scale, spec.skin_rgb, spec.shirt_rgb,
+                         spec.hand_rgb), "sdf")
+    parser.AddModelsFromString(clutter_sdf(spec.clutter, spec.background_rgb), "sdf")
+    plant.Finalize()
+
+    scene_graph.AddRenderer(MAIN_RENDERER, MakeRenderEngineVtk(_renderer_params(spec)))
+    scene_graph.AddRenderer(HAND_ONLY_RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    inspector = scene_graph.model_inspector()
+    source_id = plant.get_source_id()
+    for geometry_id in inspector.GetAllGeometryIds(Role.kPerception):
+        properties = PerceptionProperties(inspector.GetPerceptionProperties(geometry_id))
+        properties.UpdateProperty("label", "id", RenderLabel(_label_of(inspector.GetName(geometry_id))))
+        # Perception roles cannot be replaced in place; removing and re-adding keeps the accepted renderers.
+        scene_graph.RemoveRole(source_id, geometry_id, Role.kPerception)
+        scene_graph.AssignRole(source_id, geometry_id, properties)
+
+    source = builder.AddNamedSystem("gesture_source", GestureJointSource(spec.gesture, spec.motion))
+    to_poses = builder.AddNamedSystem("joints_to_poses", MultibodyPositionToGeometryPose(plant))
+    builder.Connect(source.get_output_port(), to_poses.get_input_port())
+    builder.Connect(to_poses.get_output_port(), scene_graph.get_source_pose_port(source_id))
+
+    X_WC = camera_pose(spec)
+    info = CameraInfo(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
+    cameras = []
+    for name, renderer in (("camera", MAIN_RENDERER), ("hand_camera", HAND_ONLY_RENDERER)):
+        core = RenderCameraCore(renderer, info, ClippingRange(0.05, 20.0), RigidTransform())
+        sensor = builder.AddNamedSystem(name, RgbdSensor(
+            scene_graph.world_frame_id(), X_WC, ColorRenderCamera(core, False), DepthRenderCamera(core, DepthRange(0.06, 19.0))))
+        builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+        cameras.append(sensor)
+    noise = builder.AddNamedSystem("sensor_noise", ImageNoise(spec.seed, spec.fps, spec.noise_sigma, spec.gain_jitter))
+    builder.Connect(cameras[0].color_image_output_port(), noise.get_input_port())
+    builder.ExportOutput(noise.get_output_port(), "color_image")
+    builder.ExportOutput(cameras[0].label_image_output_port(), "label_image")
+    builder.ExportOutput(cameras[1].label_image_output_port(), "hand_only_label_image")
+    builder.ExportOutput(source.get_output_port(), "joint_angles")
+    diagram = builder.Build()
+    diagram.set_name("demonstrator")
+    K = intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
+    return DemonstratorDiagram(diagram, plant, scene_graph, cameras[0], cameras[1], X_WC, K)
+
+
+@dataclass
+class RenderedTake:
+    """A rendered take: ``frames`` (T x H x W x 3 uint8 RGB, with sensor noise) and ``truth`` (str -> array)."""
+
+    spec: TakeSpec
+    frames: np.ndarray
+    truth: dict
+
+
+def _touches_border(mask: np.ndarray) -> bool:
+    return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+
+
+def render_take(spec: TakeSpec) -> RenderedTake:
+    """Renders every frame of ``spec`` and computes its ground truth.
+
+    Truth arrays (T = spec.num_frames; image frame of gest_drake.core.camera; camera frame C of Drake):
+        joint_angles (T x 6, rad), times (T, s), fps, hand_cam (T x 3, m, hand centre in C),
+        hand_px (T x 2, its projection), hand_mask (T x H x W bool, the right hand's visible pixels),
+        hand_area_px (T), hand_visible_fraction (T, visible / unoccluded hand pixels),
+        hand_fully_visible (T bool: not occluded and not cut by the image border),
+        shoulder_cam / shoulder_px, face_px (T x 2), camera_K (3 x 3), X_WC (4 x 4), image_size (W, H).
+    """
+    built = build_demonstrator_diagram(spec)
+    diagram = built.diagram
+    context = diagram.CreateDefaultContext()
+    color_port = diagram.GetOutputPort("color_image")
+    label_port = diagram.GetOutputPort("label_image")
+    hand_only_port = diagram.GetOutputPort("hand_only_label_image")
+    times = spec.times
+    T, H, W = len(times), spec.height, spec.width
+    frames = np.empty((T, H, W, 3), np.uint8)
+    hand_mask = np.empty((T, H, W), bool)
+    unoccluded_area = np.empty(T, np.int64)
+    touches_border = np.empty(T, bool)
+    for k, t in enumerate(times):
+        context.SetTime(float(t))
+        frames[k] = color_port.Eval(context).data[:, :, :3]
+        hand_mask[k] = label_port.Eval(context).data[:, :, 0] == HAND_LABEL
+        alone = hand_only_port.Eval(context).data[:, :, 0] == HAND_LABEL
+        unoccluded_area[k] = alone.sum()
+        touches_border[k] = _touches_border(alone)
+
+    q = joint_trajectory(spec.gesture, spec.motion, times)
+    plant = built.plant
+    plant_context = plant.CreateDefaultContext()
+    hand_frame = plant.GetFrameByName("hand_center")
+    shoulder_frame = plant.GetFrameByName("right_shoulder_link1")
+    hand_w = np.empty((T, 3))
+    shoulder_w = np.empty((T, 3))
+    for k in range(T):
+        plant.SetPositions(plant_context, q[k])
+        hand_w[k] = hand_frame.CalcPoseInWorld(plant_context).translation()
+        shoulder_w[k] = shoulder_frame.CalcPoseInWorld(plant_context).translation()
+    X_CW = built.X_WC.inverse()
+    to_camera = lambda p_w: (X_CW.rotation().matrix() @ p_w.T).T + X_CW.translation()
+    hand_cam = to_camera(hand_w)
+    shoulder_cam = to_camera(shoulder_w)
+    face_cam = to_camera(np.array([[0.0, 0.0, 1.62 * spec.body_scale]]))
+    area = hand_mask.sum(axis=(1, 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        visible_fraction = np.where(unoccluded_area > 0, area / np.maximum(unoccluded_area, 1), 0.0)
+    truth = dict(
+        joint_angles=q, times=times, fps=np.float64(spec.fps),
+        hand_cam=hand_cam, hand_px=project(hand_cam, built.K, W, H),
+        hand_mask=hand_mask, hand_area_px=area.astype(np.int64),
+        hand_visible_fraction=visible_fraction.astype(np.float64),
+        hand_fully_visible=(unoccluded_area > 0) & (area == unoccluded_area) & ~touches_border,
+        shoulder_cam=shoulder_cam, shoulder_px=project(shoulder_cam, built.K, W, H),
+        face_px=np.repeat(project(face_cam, built.K, W, H), T, axis=0),
+        camera_K=built.K, X_WC=built.X_WC.GetAsMatrix4(), image_size=np.array([W, H]),
+    )
+    return RenderedTake(spec, frames, truth)
