@@ -153,15 +153,50 @@ def _touches_border(mask: np.ndarray) -> bool:
     return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
 
 
+def kinematic_truth(spec: TakeSpec, built: DemonstratorDiagram | None = None) -> dict:
+    """The ground truth that needs no rendering: joint angles and the hand's and shoulder's positions.
+
+    Returns arrays (T = spec.num_frames): joint_angles (T x 6, rad), times (T, s), fps, hand_cam (T x 3,
+    m, centre of the hand in Drake's camera frame C), hand_px (T x 2, its projection, image frame),
+    shoulder_cam / shoulder_px (the right shoulder), face_px (T x 2, centre of the face), camera_K
+    (3 x 3), X_WC (4 x 4, camera pose in world), image_size (W, H).
+    """
+    built = built or build_demonstrator_diagram(spec)
+    times = spec.times
+    T, H, W = len(times), spec.height, spec.width
+    q = joint_trajectory(spec.gesture, spec.motion, times)
+    plant = built.plant
+    plant_context = plant.CreateDefaultContext()
+    hand_frame = plant.GetFrameByName("hand_center")
+    shoulder_frame = plant.GetFrameByName("right_shoulder_link1")
+    hand_w = np.empty((T, 3))
+    shoulder_w = np.empty((T, 3))
+    for k in range(T):
+        plant.SetPositions(plant_context, q[k])
+        hand_w[k] = hand_frame.CalcPoseInWorld(plant_context).translation()
+        shoulder_w[k] = shoulder_frame.CalcPoseInWorld(plant_context).translation()
+    X_CW = built.X_WC.inverse()
+
+    def to_camera(p_w):
+        return p_w @ X_CW.rotation().matrix().T + X_CW.translation()
+
+    hand_cam, shoulder_cam = to_camera(hand_w), to_camera(shoulder_w)
+    face_cam = to_camera(np.array([[0.0, 0.0, 1.62 * spec.body_scale]]))
+    return dict(
+        joint_angles=q, times=times, fps=np.float64(spec.fps),
+        hand_cam=hand_cam, hand_px=project(hand_cam, built.K, W, H),
+        shoulder_cam=shoulder_cam, shoulder_px=project(shoulder_cam, built.K, W, H),
+        face_px=np.repeat(project(face_cam, built.K, W, H), T, axis=0),
+        camera_K=built.K, X_WC=built.X_WC.GetAsMatrix4(), image_size=np.array([W, H]),
+    )
+
+
 def render_take(spec: TakeSpec) -> RenderedTake:
     """Renders every frame of ``spec`` and computes its ground truth.
 
-    Truth arrays (T = spec.num_frames; image frame of gest_drake.core.camera; camera frame C of Drake):
-        joint_angles (T x 6, rad), times (T, s), fps, hand_cam (T x 3, m, hand centre in C),
-        hand_px (T x 2, its projection), hand_mask (T x H x W bool, the right hand's visible pixels),
-        hand_area_px (T), hand_visible_fraction (T, visible / unoccluded hand pixels),
-        hand_fully_visible (T bool: not occluded and not cut by the image border),
-        shoulder_cam / shoulder_px, face_px (T x 2), camera_K (3 x 3), X_WC (4 x 4), image_size (W, H).
+    Truth arrays: those of :func:`kinematic_truth`, and hand_mask (T x H x W bool, the right hand's
+    visible pixels), hand_area_px (T), hand_visible_fraction (T, visible / unoccluded hand pixels),
+    hand_fully_visible (T bool: not occluded and not cut by the image border).
     """
     built = build_demonstrator_diagram(spec)
     diagram = built.diagram
@@ -183,33 +218,13 @@ def render_take(spec: TakeSpec) -> RenderedTake:
         unoccluded_area[k] = alone.sum()
         touches_border[k] = _touches_border(alone)
 
-    q = joint_trajectory(spec.gesture, spec.motion, times)
-    plant = built.plant
-    plant_context = plant.CreateDefaultContext()
-    hand_frame = plant.GetFrameByName("hand_center")
-    shoulder_frame = plant.GetFrameByName("right_shoulder_link1")
-    hand_w = np.empty((T, 3))
-    shoulder_w = np.empty((T, 3))
-    for k in range(T):
-        plant.SetPositions(plant_context, q[k])
-        hand_w[k] = hand_frame.CalcPoseInWorld(plant_context).translation()
-        shoulder_w[k] = shoulder_frame.CalcPoseInWorld(plant_context).translation()
-    X_CW = built.X_WC.inverse()
-    to_camera = lambda p_w: (X_CW.rotation().matrix() @ p_w.T).T + X_CW.translation()
-    hand_cam = to_camera(hand_w)
-    shoulder_cam = to_camera(shoulder_w)
-    face_cam = to_camera(np.array([[0.0, 0.0, 1.62 * spec.body_scale]]))
+    truth = kinematic_truth(spec, built)
     area = hand_mask.sum(axis=(1, 2))
     with np.errstate(divide="ignore", invalid="ignore"):
         visible_fraction = np.where(unoccluded_area > 0, area / np.maximum(unoccluded_area, 1), 0.0)
-    truth = dict(
-        joint_angles=q, times=times, fps=np.float64(spec.fps),
-        hand_cam=hand_cam, hand_px=project(hand_cam, built.K, W, H),
+    truth.update(
         hand_mask=hand_mask, hand_area_px=area.astype(np.int64),
         hand_visible_fraction=visible_fraction.astype(np.float64),
         hand_fully_visible=(unoccluded_area > 0) & (area == unoccluded_area) & ~touches_border,
-        shoulder_cam=shoulder_cam, shoulder_px=project(shoulder_cam, built.K, W, H),
-        face_px=np.repeat(project(face_cam, built.K, W, H), T, axis=0),
-        camera_K=built.K, X_WC=built.X_WC.GetAsMatrix4(), image_size=np.array([W, H]),
     )
     return RenderedTake(spec, frames, truth)

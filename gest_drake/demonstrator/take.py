@@ -52,6 +52,7 @@ class TakeSpec:
         width, height, fps: video format.
         arm_scale, body_scale, hand_scale: demonstrator proportions relative to the shipped model.
         skin_rgb, shirt_rgb, glove: colours; with ``glove`` the hand is blue (seed 001).
+        hand_color: if set, the hand's colour regardless of skin and glove (tests use a flat colour).
         motion: the gesture's performance (speed, amplitude, cycles, start pose).
         camera_distance: metres from the look-at point; camera_yaw, camera_pitch: small change of
             viewpoint about the look-at point, radians; look_at: world point the camera aims at.
@@ -75,6 +76,7 @@ class TakeSpec:
     skin_rgb: tuple = tuple(_SKIN_TONES[1])
     shirt_rgb: tuple = (0.20, 0.35, 0.55)
     glove: bool = False
+    hand_color: tuple | None = None
     motion: MotionParams = field(default_factory=lambda: MotionParams(1.0, 1.0, 2.0, 0.0))
     camera_distance: float = 1.6
     camera_yaw: float = 0.0
@@ -92,6 +94,8 @@ class TakeSpec:
 
     @property
     def hand_rgb(self) -> tuple:
+        if self.hand_color is not None:
+            return self.hand_color
         return GLOVE_RGB if self.glove else self.skin_rgb
 
     @property
