@@ -1,0 +1,158 @@
+"""The ``gest-drake`` command line.
+
+Each subcommand is a pair of functions: ``_add_<name>(subparsers)`` declares its arguments and
+``_run_<name>(args) -> int`` does the work. A new subcommand adds one pair and one line in
+:data:`_COMMANDS`. User mistakes surface as one line on stderr and exit status 2, never a traceback
+(set ``GEST_DRAKE_DEBUG=1`` to see it anyway).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Callable, Sequence
+
+from gest_drake import __version__
+from gest_drake.errors import GestDrakeError, InvalidArgument
+
+PROG = "gest-drake"
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+DESCRIPTION = """\
+Robot imitation of human arm gestures from monocular video, as a Drake systems diagram.
+
+A person (here: a simulated demonstrator) performs one of four gestures -- greeting, fanning,
+rotating, closer/away -- in front of a camera. The pipeline segments the hand, measures its affine
+optical flow, feeds motion-tuned neurons and a motion history image, recognises the gesture (SNN +
+SOM), makes a simulated 6-DOF arm imitate it and scores the imitation. Today the simulated
+demonstrator and its datasets are in place; perception, recognition, imitation and evaluation
+are being built. After Nope et al.,
+"Bio-inspired system for gesture imitation applied in robotics", and Kubota et al., "Gesture
+clustering and imitative behavior generation for partner robots"."""
+
+EPILOG = """\
+coming next: observe, bench, train, imitate, evaluate, demo, figure.
+Run 'gest-drake COMMAND --help' for a command's options. Set GEST_DRAKE_DEBUG=1 to get a traceback
+instead of a one-line error."""
+
+
+class _UsageError(Exception):
+    """A command-line mistake found by argparse (unknown option, missing argument, bad number)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (main prints them), like every other user mistake."""
+
+    def error(self, message: str):
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+# --------------------------------------------------------------------------------------------------
+# dataset
+
+
+def _add_dataset(subparsers) -> None:
+    from gest_drake.demonstrator import dataset
+
+    parser = subparsers.add_parser(
+        "dataset", help="render a dataset of simulated gesture videos with ground truth",
+        description="Render takes of the simulated demonstrator performing gestures 1-4 (and random "
+                    "motion) into OUT_DIR: manifest.json, videos/<id>.avi and truth/<id>.npz (joint angles, "
+                    "hand position, size and mask per frame). Every file is written atomically; running "
+                    "the same command again skips complete takes, so an interrupted run resumes.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("out_dir", metavar="OUT_DIR", help="dataset folder (created if missing)")
+    parser.add_argument("--per-gesture", type=int, metavar="N", default=dataset.PAPER_PER_GESTURE,
+                        help="takes of each of the four gestures")
+    parser.add_argument("--train-per-gesture", type=int, metavar="N", default=dataset.PAPER_TRAIN_PER_GESTURE,
+                        help="how many of them are for training (the rest validate)")
+    parser.add_argument("--random", type=int, metavar="N", default=0, help="extra validation takes of random motion")
+    parser.add_argument("--seed", type=int, metavar="N", default=0,
+                        help="dataset seed: the same seed, the same dataset")
+    parser.add_argument("--size", default="160x120", metavar="WxH", help="video size WIDTHxHEIGHT in pixels")
+    parser.add_argument("--fps", type=float, metavar="HZ", default=30.0, help="frame rate")
+    parser.add_argument("--jobs", type=int, metavar="N", default=1,
+                        help="takes rendered in parallel (does not change the result)")
+    parser.add_argument("--glove", action="store_true", help="the demonstrator wears a blue glove")
+    parser.add_argument("--quiet", action="store_true",
+                        help="print nothing but errors (no progress bar, no summary)")
+    parser.set_defaults(run=_run_dataset, parser=parser)
+
+
+def _run_dataset(args: argparse.Namespace) -> int:
+    from gest_drake.demonstrator.dataset import write_dataset
+
+    summary = write_dataset(args.out_dir, per_gesture=args.per_gesture, train_per_gesture=args.train_per_gesture,
+                            random=args.random, seed=args.seed, size=args.size, fps=args.fps, jobs=args.jobs,
+                            glove=args.glove, progress=not args.quiet)
+    if not args.quiet:
+        print(f"dataset {summary.out_dir}: {summary.planned} takes, {summary.written} written, "
+              f"{summary.skipped} skipped (complete already), {summary.elapsed_s:.1f} s")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------------
+
+_COMMANDS: tuple[Callable, ...] = (_add_dataset,)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``gest-drake`` argument parser with every subcommand."""
+    parser = _Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    subparsers = parser.add_subparsers(title="commands", metavar="COMMAND", dest="command")
+    for add_command in _COMMANDS:
+        add_command(subparsers)
+    return parser
+
+
+def _spelling(parser: argparse.ArgumentParser, argument: str) -> str:
+    """How the command line spells a Python parameter name (``per_gesture`` -> ``--per-gesture``)."""
+    for action in parser._actions:  # argparse offers no public way to list a parser's arguments
+        if action.dest == argument:
+            return action.option_strings[-1] if action.option_strings else (action.metavar or argument.upper())
+    return argument
+
+
+def _fail(message: str, status: int = EXIT_USAGE) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return status
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs ``gest-drake`` with ``argv`` (default: ``sys.argv[1:]``).
+
+    Returns:
+        The exit status: 0 on success, 2 for a user mistake, 130 when interrupted.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as error:
+        return _fail(str(error))
+    except SystemExit as done:  # --help and --version
+        return done.code if isinstance(done.code, int) else 0
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    debug = bool(os.environ.get("GEST_DRAKE_DEBUG"))
+    try:
+        return args.run(args)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except InvalidArgument as error:
+        if debug:
+            raise
+        return _fail(f"{_spelling(args.parser, error.argument)} {error.problem}")
+    except (GestDrakeError, ValueError, FileNotFoundError) as error:
+        if debug:
+            raise
+        return _fail(str(error))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

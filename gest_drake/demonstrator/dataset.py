@@ -1,0 +1,456 @@
+"""Datasets of simulated demonstrations: plan the takes, render them, write and read the files.
+
+A dataset folder (../../DESIGN.md, "Data formats")::
+
+    manifest.json          format, version, settings, complete, and one entry per take
+    videos/<id>.avi        Motion-JPEG video, RGB frames of the simulated camera
+    truth/<id>.npz         ground truth per frame (joint_angles, hand_px, hand_area_px, hand_cam,
+                           hand_mask, fps, times, ...), loadable with allow_pickle=False
+
+Every file is written under a temporary name and renamed (gest_drake.store); a take's truth file is
+renamed last, so a take is complete exactly when its truth file (and its video) exist. Running the
+same command again renders only what is missing, which makes an interrupted run resumable. Each take
+depends only on its :class:`TakeSpec`, so the dataset is the same whatever the number of jobs.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import math
+import multiprocessing
+import os
+import signal
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
+from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
+from gest_drake.errors import GestDrakeError, InvalidArgument
+from gest_drake.store import is_temp_path, load_npz, save_npz_atomic, write_json_atomic
+from gest_drake.video import DEFAULT_CODEC, read_video, write_video
+
+FORMAT = "gest-drake-dataset"
+VERSION = 1
+MANIFEST = "manifest.json"
+VIDEO_DIR = "videos"
+TRUTH_DIR = "truth"
+VIDEO_EXTENSION = ".avi"
+PAPER_PER_GESTURE = 35  # seed 000, section 2: 35 videos per gesture ...
+PAPER_TRAIN_PER_GESTURE = 12  # ... of which 12 for training and 23 for validation
+
+
+@dataclass(frozen=True)
+class DatasetSettings:
+    """Everything that decides a dataset's content; stored in its manifest.
+
+    Attributes:
+        per_gesture: takes of each of the four gestures.
+        train_per_gesture: how many of those (the first ones) are for training; the rest validate.
+        random: extra validation takes of random (non-gesture) motion.
+        seed: the dataset's seed; each take's seed derives from it (take.take_seed).
+        width, height: video size in pixels.
+        fps: frame rate.
+        glove: the demonstrator wears a blue glove (seed 001) instead of showing bare skin.
+        codec: FourCC of the videos.
+    """
+
+    per_gesture: int = PAPER_PER_GESTURE
+    train_per_gesture: int = PAPER_TRAIN_PER_GESTURE
+    random: int = 0
+    seed: int = 0
+    width: int = DEFAULT_SIZE[0]
+    height: int = DEFAULT_SIZE[1]
+    fps: float = DEFAULT_FPS
+    glove: bool = False
+    codec: str = DEFAULT_CODEC
+
+    def to_json(self) -> dict:
+        """The settings as the manifest stores them."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class DatasetSummary:
+    """What :func:`write_dataset` did.
+
+    Attributes:
+        planned: takes in the dataset.
+        written: takes rendered and written by this call.
+        skipped: takes that were complete already.
+        elapsed_s: wall-clock seconds.
+        out_dir: the dataset folder.
+    """
+
+    planned: int
+    written: int
+    skipped: int
+    elapsed_s: float
+    out_dir: Path
+
+
+def parse_size(size) -> tuple[int, int]:
+    """Reads a video size given as ``"WIDTHxHEIGHT"`` or as a (width, height) pair of positive ints.
+
+    Raises:
+        InvalidArgument: for anything else (``"0x0"``, ``"abc"``, ``(160,)``, ...).
+    """
+    problem = f"must be WIDTHxHEIGHT in pixels with both positive, such as 160x120, not {size!r}"
+    if isinstance(size, str):
+        parts = size.lower().split("x")
+        if len(parts) != 2 or not all(part.strip().isdigit() for part in parts):
+            raise InvalidArgument("size", problem)
+        width, height = (int(part) for part in parts)
+    else:
+        try:
+            width, height = size
+        except (TypeError, ValueError):
+            raise InvalidArgument("size", problem) from None
+        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (width, height)):
+            raise InvalidArgument("size", problem)
+    if width < 1 or height < 1:
+        raise InvalidArgument("size", problem)
+    return int(width), int(height)
+
+
+def _check_count(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InvalidArgument(name, f"must be a whole number, not {value!r}")
+    if value < minimum:
+        raise InvalidArgument(name, f"must be at least {minimum}, not {value}")
+    return int(value)
+
+
+def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
+                  random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
+                  glove: bool = False, codec: str = DEFAULT_CODEC) -> DatasetSettings:
+    """Validates the arguments of :func:`plan_dataset` / :func:`write_dataset`.
+
+    Raises:
+        InvalidArgument: naming the first bad argument.
+    """
+    per_gesture = _check_count("per_gesture", per_gesture, 1)
+    train_per_gesture = _check_count("train_per_gesture", train_per_gesture, 0)
+    if train_per_gesture > per_gesture:
+        raise InvalidArgument("train_per_gesture",
+                              f"({train_per_gesture}) must not exceed the takes per gesture ({per_gesture})")
+    random = _check_count("random", random, 0)
+    seed = _check_count("seed", seed, 0)
+    width, height = parse_size(size)
+    try:
+        fps = float(fps)
+    except (TypeError, ValueError):
+        raise InvalidArgument("fps", f"must be a number of frames per second, not {fps!r}") from None
+    if not (math.isfinite(fps) and fps > 0):
+        raise InvalidArgument("fps", f"must be a positive number of frames per second, not {fps:g}")
+    if not (isinstance(codec, str) and len(codec) == 4):
+        raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
+    return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec)
+
+
+def plan_takes(settings: DatasetSettings) -> list[TakeSpec]:
+    """The takes of a dataset with ``settings``, in manifest order (gestures 1-4, then random)."""
+    takes = []
+    for gesture in GESTURE_NAMES:
+        for index in range(settings.per_gesture):
+            split = "train" if index < settings.train_per_gesture else "validation"
+            takes.append(sample_take(f"g{gesture}_{index:03d}", gesture, split,
+                                     take_seed(settings.seed, gesture, index), settings.width,
+                                     settings.height, settings.fps, settings.glove))
+    for index in range(settings.random):
+        takes.append(sample_take(f"random_{index:03d}", RANDOM, "validation",
+                                 take_seed(settings.seed, RANDOM, index), settings.width, settings.height,
+                                 settings.fps, settings.glove))
+    return takes
+
+
+def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
+                 random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
+                 glove: bool = False) -> list[TakeSpec]:
+    """The takes of a dataset, without rendering anything.
+
+    Take ``i`` of gesture ``g`` is named ``g{g}_{i:03d}``, is for training when ``i <
+    train_per_gesture`` and has seed ``take_seed(seed, g, i)``, so adding takes never changes the
+    existing ones. Random takes are named ``random_{i:03d}`` and are all for validation.
+
+    Args:
+        per_gesture: takes of each gesture (the paper: 35).
+        train_per_gesture: how many of them are for training (the paper: 12).
+        random: extra validation takes of random motion.
+        seed: the dataset's seed.
+        size: (width, height) in pixels, or "WIDTHxHEIGHT".
+        fps: frame rate.
+        glove: blue glove instead of bare skin.
+
+    Returns:
+        One :class:`TakeSpec` per take.
+
+    Raises:
+        InvalidArgument: for a bad argument.
+    """
+    return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove))
+
+
+def video_path(dataset_dir: os.PathLike | str, take_id: str) -> Path:
+    """Where the video of take ``take_id`` lives in a dataset folder."""
+    return Path(dataset_dir) / VIDEO_DIR / f"{take_id}{VIDEO_EXTENSION}"
+
+
+def truth_path(dataset_dir: os.PathLike | str, take_id: str) -> Path:
+    """Where the ground truth of take ``take_id`` lives in a dataset folder."""
+    return Path(dataset_dir) / TRUTH_DIR / f"{take_id}.npz"
+
+
+def is_take_complete(dataset_dir: os.PathLike | str, take_id: str) -> bool:
+    """True when both files of the take exist under their final names (the truth is renamed last)."""
+    return truth_path(dataset_dir, take_id).is_file() and video_path(dataset_dir, take_id).is_file()
+
+
+def _manifest(settings: DatasetSettings, takes: list[TakeSpec], complete: bool) -> dict:
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "complete": complete,
+        "settings": settings.to_json(),
+        "takes": [{
+            "id": spec.take_id,
+            "gesture": spec.gesture,
+            "split": spec.split,
+            "video": f"{VIDEO_DIR}/{spec.take_id}{VIDEO_EXTENSION}",
+            "truth": f"{TRUTH_DIR}/{spec.take_id}.npz",
+            "frames": spec.num_frames,
+            "demonstrator": spec.to_json(),
+        } for spec in takes],
+    }
+
+
+def _as_json(obj) -> dict:
+    # What reading the object back from JSON gives (tuples become lists), for comparing with a manifest.
+    return json.loads(json.dumps(obj))
+
+
+def _check_output_folder(out_dir: Path) -> None:
+    """Fails, before anything is written, if ``out_dir`` cannot be (or become) a writable folder."""
+    if out_dir.exists():
+        if not out_dir.is_dir():
+            raise InvalidArgument("out_dir", f"{out_dir} is a file, not a folder")
+        if not os.access(out_dir, os.W_OK | os.X_OK):
+            raise InvalidArgument("out_dir", f"{out_dir} is not writable")
+        return
+    # The nearest existing ancestor decides whether the folder can be created. Root bypasses
+    # permission bits, but not an ancestor that is a file.
+    ancestor = out_dir.absolute().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InvalidArgument("out_dir", f"{out_dir} cannot be created: {ancestor} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InvalidArgument("out_dir", f"{out_dir} cannot be created: {ancestor} is not writable")
+
+
+def _check_existing_dataset(out_dir: Path, expected: dict) -> None:
+    """Fails if ``out_dir`` already holds a different dataset (other settings or other takes)."""
+    if not (out_dir / MANIFEST).exists():
+        return
+    try:
+        existing = read_manifest(out_dir)
+    except GestDrakeError as error:
+        raise GestDrakeError(f"{error}; pick another folder for the dataset") from None
+    expected = _as_json(expected)
+    if existing["settings"] != expected["settings"]:
+        differences = ", ".join(
+            f"{key} {existing['settings'].get(key)!r} there, {value!r} now"
+            for key, value in expected["settings"].items() if existing["settings"].get(key) != value)
+        raise GestDrakeError(f"{out_dir} already holds a dataset with other settings ({differences}); "
+                             "pick another folder, or delete that one")
+    if existing["takes"] != expected["takes"]:
+        raise GestDrakeError(f"{out_dir} holds a dataset with the same settings but different takes "
+                             "(made by another version of gest-drake?); pick another folder, or delete that one")
+
+
+def _remove_stale_temp_files(out_dir: Path) -> None:
+    """Deletes temporary files left by interrupted runs whose process is gone (never a live writer's)."""
+    for folder in (out_dir / VIDEO_DIR, out_dir / TRUTH_DIR, out_dir):
+        if not folder.is_dir():
+            continue
+        for path in folder.iterdir():
+            if not is_temp_path(path):
+                continue
+            try:
+                pid = int(path.name.split(".tmp-", 1)[1].split("-", 1)[0])
+                os.kill(pid, 0)  # raises if no such process
+            except ProcessLookupError:
+                path.unlink(missing_ok=True)
+            except (ValueError, IndexError, PermissionError, OSError):
+                continue  # not ours, or a process we cannot see: leave it
+
+
+def write_take(spec_json: dict, out_dir: str, codec: str = DEFAULT_CODEC) -> str:
+    """Renders one take and writes its video, then its truth (the truth's rename marks it complete).
+
+    Takes and returns plain data so that it can run in a worker process.
+
+    Args:
+        spec_json: ``TakeSpec.to_json()`` of the take.
+        out_dir: the dataset folder (its videos/ and truth/ folders exist).
+        codec: FourCC of the video.
+
+    Returns:
+        The take's id.
+    """
+    from gest_drake.demonstrator.scene import render_take  # pydrake: imported only when rendering
+
+    spec = TakeSpec.from_json(spec_json)
+    rendered = render_take(spec)
+    frames = np.asarray(rendered.frames)
+    lengths = {name: len(np.asarray(rendered.truth[name])) for name in ("joint_angles", "hand_px", "hand_mask")}
+    if not all(length == len(frames) for length in lengths.values()):
+        raise RuntimeError(f"take {spec.take_id}: {len(frames)} frames but truth lengths {lengths}")
+    write_video(video_path(out_dir, spec.take_id), frames, spec.fps, codec)
+    save_npz_atomic(truth_path(out_dir, spec.take_id), **rendered.truth)
+    return spec.take_id
+
+
+def _ignore_interrupts() -> None:
+    # Ctrl-C reaches the whole process group; the parent handles it and lets the takes in progress
+    # finish (each is atomic), so the workers should not die with a traceback each.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _render_all(todo: list[TakeSpec], out_dir: Path, codec: str, jobs: int, progress: bool) -> None:
+    if not todo:
+        return
+    bar = tqdm(total=len(todo), desc="rendering takes", unit="take", disable=not progress, file=sys.stderr)
+    try:
+        if jobs == 1 or len(todo) <= 1:
+            for spec in todo:
+                write_take(spec.to_json(), str(out_dir), codec)
+                bar.update()
+            return
+        # "spawn": pydrake and rendering back ends are not safe to fork from a process that has
+        # already started threads.
+        context = multiprocessing.get_context("spawn")
+        executor = concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=context,
+                                                          initializer=_ignore_interrupts)
+        try:
+            futures = [executor.submit(write_take, spec.to_json(), str(out_dir), codec) for spec in todo]
+            for future in concurrent.futures.as_completed(futures):
+                future.result()  # re-raises a worker's exception here
+                bar.update()
+        finally:
+            # On an error or Ctrl-C: drop the takes not started; the ones running finish atomically.
+            executor.shutdown(wait=True, cancel_futures=True)
+    finally:
+        bar.close()
+
+
+def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTURE,
+                  train_per_gesture: int = PAPER_TRAIN_PER_GESTURE, random: int = 0, seed: int = 0,
+                  size=DEFAULT_SIZE, fps: float = DEFAULT_FPS, jobs: int = 1, glove: bool = False,
+                  progress: bool = True, codec: str = DEFAULT_CODEC) -> DatasetSummary:
+    """Renders a dataset of simulated demonstrations into ``out_dir``, or completes an interrupted one.
+
+    All arguments are checked before anything is written. Takes that are complete already are
+    skipped, so running the same call again finishes an interrupted run.
+
+    Args:
+        out_dir: the dataset folder; created if missing.
+        per_gesture, train_per_gesture, random, seed, size, fps, glove: see :func:`plan_dataset`.
+        jobs: worker processes rendering takes in parallel (the result does not depend on it).
+        progress: show a progress bar on stderr.
+        codec: FourCC of the videos.
+
+    Returns:
+        A :class:`DatasetSummary`.
+
+    Raises:
+        InvalidArgument: for a bad argument or an unusable ``out_dir``.
+        GestDrakeError: if ``out_dir`` holds a dataset with other settings.
+    """
+    started = time.perf_counter()
+    settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec)
+    jobs = _check_count("jobs", jobs, 1)
+    out_dir = Path(out_dir)
+    _check_output_folder(out_dir)
+    takes = plan_takes(settings)
+    manifest = _manifest(settings, takes, complete=False)
+    _check_existing_dataset(out_dir, manifest)
+
+    for folder in (out_dir, out_dir / VIDEO_DIR, out_dir / TRUTH_DIR):
+        folder.mkdir(parents=True, exist_ok=True)
+    _remove_stale_temp_files(out_dir)
+    todo = [spec for spec in takes if not is_take_complete(out_dir, spec.take_id)]
+    if todo:
+        # Written first, so that the takes of a run in progress (or interrupted) are discoverable.
+        write_json_atomic(out_dir / MANIFEST, manifest)
+    _render_all(todo, out_dir, settings.codec, jobs, progress)
+    final = _manifest(settings, takes, complete=True)
+    if not (out_dir / MANIFEST).exists() or read_manifest(out_dir) != _as_json(final):
+        write_json_atomic(out_dir / MANIFEST, final)
+    return DatasetSummary(planned=len(takes), written=len(todo), skipped=len(takes) - len(todo),
+                          elapsed_s=time.perf_counter() - started, out_dir=out_dir)
+
+
+def read_manifest(dataset_dir: os.PathLike | str) -> dict:
+    """Reads and checks a dataset's ``manifest.json``.
+
+    Returns:
+        The manifest as written by :func:`write_dataset`.
+
+    Raises:
+        GestDrakeError: if the folder is not a gest-drake dataset, the manifest is corrupt, or it was
+            written by a newer gest-drake.
+    """
+    path = Path(dataset_dir) / MANIFEST
+    if not path.is_file():
+        raise GestDrakeError(f"{dataset_dir} is not a gest-drake dataset: {path} does not exist")
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise GestDrakeError(f"{path} is corrupt ({error})") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise GestDrakeError(f"{path} is not a gest-drake dataset manifest")
+    version = manifest.get("version")
+    if not isinstance(version, int) or version > VERSION:
+        raise GestDrakeError(f"{path} has format version {version!r}; this gest-drake reads up to {VERSION}: "
+                             "upgrade gest-drake")
+    if not isinstance(manifest.get("takes"), list) or not isinstance(manifest.get("settings"), dict):
+        raise GestDrakeError(f"{path} is corrupt (no takes or settings)")
+    return manifest
+
+
+def load_take(dataset_dir: os.PathLike | str, take_id: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Loads one take of a dataset.
+
+    Args:
+        dataset_dir: the dataset folder.
+        take_id: the take's id in the manifest (e.g. ``"g1_000"``).
+
+    Returns:
+        (frames, truth): the decoded video as RGB uint8 (T x H x W x 3) and the truth arrays.
+
+    Raises:
+        GestDrakeError: if the take is unknown, incomplete, or a file is missing or corrupt.
+    """
+    dataset_dir = Path(dataset_dir)
+    entries = {entry["id"]: entry for entry in read_manifest(dataset_dir)["takes"]}
+    if take_id not in entries:
+        known = ", ".join(list(entries)[:8]) + (", ..." if len(entries) > 8 else "")
+        raise GestDrakeError(f"{dataset_dir} has no take {take_id!r} (it has {known})")
+    entry = entries[take_id]
+    truth_file = dataset_dir / entry["truth"]
+    if not truth_file.is_file():
+        raise GestDrakeError(f"take {take_id} of {dataset_dir} is not complete ({truth_file} is missing); "
+                             "run the same `gest-drake dataset` command again to finish it")
+    truth = load_npz(truth_file)
+    frames = read_video(dataset_dir / entry["video"])
+    expected = len(truth["joint_angles"]) if "joint_angles" in truth else entry["frames"]
+    if len(frames) != expected:
+        raise GestDrakeError(f"{dataset_dir / entry['video']} has {len(frames)} frames, its truth {expected} "
+                             "(truncated?); delete both files of the take and run the dataset command again")
+    return frames, truth

@@ -1,0 +1,80 @@
+"""Video files as RGB frame arrays (OpenCV), written atomically.
+
+Frames are RGB, T x H x W x 3 uint8, as the renderer and Drake's ImageRgba8U hold them; OpenCV's BGR
+order stays inside this module.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from gest_drake.errors import GestDrakeError
+from gest_drake.store import atomic_path
+
+DEFAULT_CODEC = "MJPG"
+VIDEO_QUALITY = 95  # JPEG quality of each frame: high, so compression barely disturbs optical flow
+
+
+def write_video(path: os.PathLike | str, frames: np.ndarray, fps: float, codec: str = DEFAULT_CODEC) -> None:
+    """Writes RGB frames (T x H x W x 3, uint8) to a video file, atomically.
+
+    Args:
+        path: final file name; its extension chooses the container (``.avi`` for MJPG).
+        frames: the frames, RGB.
+        fps: frame rate stored in the file.
+        codec: FourCC.
+
+    Raises:
+        GestDrakeError: if OpenCV cannot open a writer for this codec and file.
+    """
+    frames = np.asarray(frames)
+    if frames.ndim != 4 or frames.shape[-1] != 3 or frames.dtype != np.uint8 or len(frames) == 0:
+        raise ValueError(f"frames must be a non-empty T x H x W x 3 uint8 array, not {frames.shape} {frames.dtype}")
+    height, width = frames.shape[1:3]
+    fourcc = cv2.VideoWriter_fourcc(*codec)
+    with atomic_path(path) as temp:
+        # OpenCV's own Motion-JPEG writer honours the quality setting (FFmpeg's ignores it) and is
+        # always built in; other codecs go to whatever backend supports them.
+        backends = [cv2.CAP_OPENCV_MJPEG, cv2.CAP_ANY] if codec == "MJPG" else [cv2.CAP_ANY]
+        writer = None
+        for backend in backends:
+            writer = cv2.VideoWriter(str(temp), backend, fourcc, float(fps), (int(width), int(height)))
+            if writer.isOpened():
+                break
+        if writer is None or not writer.isOpened():
+            raise GestDrakeError(f"OpenCV cannot write {codec} video to {path}; is opencv-python installed with "
+                                 "video support?")
+        writer.set(cv2.VIDEOWRITER_PROP_QUALITY, VIDEO_QUALITY)  # ignored where unsupported
+        try:
+            for frame in frames:
+                writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+        finally:
+            writer.release()
+
+
+def read_video(path: os.PathLike | str) -> np.ndarray:
+    """Reads every frame of a video file as RGB (T x H x W x 3, uint8).
+
+    Raises:
+        GestDrakeError: if the file is missing or holds no readable frame.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise GestDrakeError(f"{path} does not exist")
+    capture = cv2.VideoCapture(str(path))
+    frames = []
+    try:
+        while capture.isOpened():
+            ok, frame = capture.read()
+            if not ok:
+                break
+            frames.append(cv2.cvtColor(frame, cv2.COLOR_BGR2RGB))
+    finally:
+        capture.release()
+    if not frames:
+        raise GestDrakeError(f"{path} is not a readable video (truncated or corrupt?); delete it and write it again")
+    return np.stack(frames)

@@ -1,0 +1,38 @@
+"""Shared fixtures: one tiny rendered dataset per test session (rendering is the slow part)."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+from pathlib import Path
+
+import pytest
+
+# Five takes (one per gesture and one random) at a small size: a few seconds to render.
+TINY = dict(per_gesture=1, train_per_gesture=1, random=1, size=(64, 48))
+TINY_IDS = ["g1_000", "g2_000", "g3_000", "g4_000", "random_000"]
+
+
+def renderer_available() -> bool:
+    """True once gest_drake.demonstrator.scene exists (then its import errors must surface, not skip)."""
+    return importlib.util.find_spec("gest_drake.demonstrator.scene") is not None
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory) -> Path:
+    """A complete tiny dataset, rendered once; tests must not modify it (use ``tiny_dataset_copy``)."""
+    if not renderer_available():
+        pytest.skip("gest_drake.demonstrator.scene (the renderer) does not exist yet")
+    from gest_drake.demonstrator.dataset import write_dataset
+
+    out_dir = tmp_path_factory.mktemp("tiny") / "dataset"
+    write_dataset(out_dir, progress=False, **TINY)
+    return out_dir
+
+
+@pytest.fixture
+def tiny_dataset_copy(tiny_dataset, tmp_path) -> Path:
+    """A private copy of the tiny dataset (file times preserved) that a test may change."""
+    copy = tmp_path / "dataset"
+    shutil.copytree(tiny_dataset, copy)
+    return copy
