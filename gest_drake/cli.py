@@ -33,7 +33,7 @@ are being built. After Nope et al.,
 clustering and imitative behavior generation for partner robots"."""
 
 EPILOG = """\
-coming next: observe, bench, train, imitate, evaluate, demo, figure.
+coming next: observe, train, imitate, evaluate, demo, figure.
 Run 'gest-drake COMMAND --help' for a command's options. Set GEST_DRAKE_DEBUG=1 to get a traceback
 instead of a one-line error."""
 
@@ -94,8 +94,45 @@ def _run_dataset(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# bench
 
-_COMMANDS: tuple[Callable, ...] = (_add_dataset,)
+
+def _add_bench(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "bench", help="measure how fast the stages run on this machine",
+        description="Wall-clock benchmarks (best of three where repeated). Suites: render (ms per frame of "
+                    "the simulated camera at 160x120 and 320x240) and dataset (writing the default "
+                    "4 x 35-take dataset into a temporary folder; about two minutes on 2 cores). "
+                    "Figures go to the README's benchmark table.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("suites", nargs="*", metavar="SUITE", default=["render", "dataset"],
+                        help="which suites to run: render, dataset")
+    parser.add_argument("--jobs", type=int, metavar="N", default=None,
+                        help="parallel jobs for the dataset suite (default: all cores)")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
+    parser.set_defaults(run=_run_bench, parser=parser)
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    import json
+
+    from gest_drake import bench
+
+    unknown = [suite for suite in args.suites if suite not in bench.SUITES]
+    if unknown:
+        raise InvalidArgument("suites", f"has no suite {unknown[0]!r} (choose from {', '.join(bench.SUITES)})")
+    if args.jobs is not None and args.jobs < 1:
+        raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
+    rows = []
+    for suite in args.suites:
+        rows += bench.SUITES[suite](jobs=args.jobs) if suite == "dataset" else bench.SUITES[suite]()
+    print(json.dumps([row.to_json() for row in rows], indent=2) if args.json else bench.format_table(rows))
+    return 0
+
+
+# --------------------------------------------------------------------------------------------------
+
+_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
