@@ -73,7 +73,7 @@ def test_manifest_format(tiny_dataset):
         assert TakeSpec.from_json(entry["demonstrator"]) == spec
     assert read_manifest(tiny_dataset) == manifest
     assert sorted(p.relative_to(tiny_dataset).as_posix() for p in _files(tiny_dataset)) == sorted(
-        ["manifest.json"] + [t["video"] for t in takes] + [t["truth"] for t in takes])
+        ["manifest.json", "preview.png"] + [t["video"] for t in takes] + [t["truth"] for t in takes])
 
 
 def test_every_take_has_a_video_and_its_truth(tiny_dataset):
@@ -220,3 +220,12 @@ def test_manifest_errors(tmp_path, tiny_dataset_copy):
     manifest_path.write_text("{ half")
     with pytest.raises(GestDrakeError, match="corrupt"):
         read_manifest(tiny_dataset_copy)
+
+
+def test_a_preview_shows_each_gesture(tiny_dataset):
+    preview = cv2.imread(str(tiny_dataset / "preview.png"))
+    assert preview is not None
+    rows = len({entry["gesture"] for entry in read_manifest(tiny_dataset)["takes"]})
+    # One row per gesture (and random motion), each two-times-upscaled frames plus a 2-px separator.
+    assert preview.shape[0] == rows * (2 * HEIGHT + 2)
+    assert preview.shape[1] == 4 * 2 * WIDTH

@@ -38,6 +38,7 @@ from gest_drake.video import DEFAULT_CODEC, read_video, write_video
 FORMAT = "gest-drake-dataset"
 VERSION = 1
 MANIFEST = "manifest.json"
+PREVIEW = "preview.png"  # gest_drake.demonstrator.preview: a contact sheet of the dataset
 VIDEO_DIR = "videos"
 TRUTH_DIR = "truth"
 VIDEO_EXTENSION = ".avi"
@@ -392,6 +393,10 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
     final = _manifest(settings, takes, complete=True)
     if not (out_dir / MANIFEST).exists() or read_manifest(out_dir) != _as_json(final):
         write_json_atomic(out_dir / MANIFEST, final)
+    if todo or not (out_dir / PREVIEW).exists():
+        from gest_drake.demonstrator.preview import write_preview
+
+        write_preview(out_dir)
     return DatasetSummary(planned=len(takes), written=len(todo), skipped=len(takes) - len(todo),
                           elapsed_s=time.perf_counter() - started, out_dir=out_dir)
 
