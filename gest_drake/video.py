@@ -78,3 +78,45 @@ def read_video(path: os.PathLike | str) -> np.ndarray:
     if not frames:
         raise GestDrakeError(f"{path} is not a readable video (truncated or corrupt?); delete it and write it again")
     return np.stack(frames)
+
+
+def video_fps(path: os.PathLike | str, default: float = 30.0) -> float:
+    """The frame rate a video file declares, or ``default`` when it declares none (or nonsense)."""
+    capture = cv2.VideoCapture(str(path))
+    try:
+        fps = float(capture.get(cv2.CAP_PROP_FPS))
+    finally:
+        capture.release()
+    return fps if np.isfinite(fps) and 1.0 <= fps <= 1000.0 else float(default)
+
+
+def check_colour_frames(frames: np.ndarray, name: str = "video") -> np.ndarray:
+    """Validates frames for the perception chain: RGB uint8, T x H x W x 3, at least one frame, in colour.
+
+    Args:
+        frames: the frames (a T x H x W greyscale array is refused: hand segmentation needs colour).
+        name: how the error messages name the source (a file name, say).
+
+    Returns:
+        The frames as a C-contiguous uint8 array.
+
+    Raises:
+        GestDrakeError: with one line naming ``name`` and what is wrong.
+    """
+    frames = np.asarray(frames)
+    if frames.ndim == 3 or (frames.ndim == 4 and frames.shape[-1] == 1):
+        raise GestDrakeError(f"{name} is greyscale (shape {frames.shape}); the hand segmenter needs colour frames")
+    if frames.ndim != 4 or frames.shape[-1] not in (3, 4):
+        raise GestDrakeError(f"{name} must be T x H x W x 3 RGB frames, not shape {frames.shape}")
+    if frames.dtype != np.uint8:
+        raise GestDrakeError(f"{name} must hold uint8 frames, not {frames.dtype}")
+    if len(frames) == 0:
+        raise GestDrakeError(f"{name} has no frames")
+    if frames.shape[1] < 16 or frames.shape[2] < 16:
+        raise GestDrakeError(f"{name} frames are {frames.shape[2]}x{frames.shape[1]}; at least 16x16 is needed")
+    frames = np.ascontiguousarray(frames[..., :3])
+    sample = frames[:: max(1, len(frames) // 8)].astype(np.int16)
+    if not np.any(sample[..., 0] != sample[..., 1]) and not np.any(sample[..., 1] != sample[..., 2]):
+        raise GestDrakeError(f"{name} is greyscale (its red, green and blue channels are equal); "
+                             "the hand segmenter needs colour")
+    return frames

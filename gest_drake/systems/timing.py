@@ -1,0 +1,19 @@
+"""When, within one video frame period, each stateful stage of the perception diagram updates.
+
+Drake performs the updates that fall at one instant simultaneously, each from the state before the
+instant; a chain of stages updated together would lag one frame per stage. The stages are staggered
+instead: frame k is shown from t_k = k / fps, the hand segmenter takes it at t_k + 0.1 / fps, the
+stateless stages after it (flow, neurons) follow at once as functions of its state, the motion history
+takes their responses at t_k + 0.2 / fps, and the video source ends the simulation at t_last + 0.9 / fps.
+So after t_k + 0.5 / fps every output of the diagram reflects frame k.
+"""
+
+SEGMENT_OFFSET = 0.1   # fraction of the frame period: hand segmenter (and the frames it keeps)
+HISTORY_OFFSET = 0.2   # motion history image
+READ_OFFSET = 0.5      # when a driver or logger reads the outputs of frame k
+END_OFFSET = 0.9       # the video source stops the simulation after the last frame
+
+
+def frame_read_time(frame_index: int, fps: float) -> float:
+    """The time at which every output of the perception diagram reflects frame ``frame_index``."""
+    return (frame_index + READ_OFFSET) / fps
