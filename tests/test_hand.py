@@ -1,0 +1,126 @@
+"""Hand segmentation (gest_drake.core.hand): accuracy on simulated takes, motion preference, re-acquisition,
+bad input, determinism and purity of the tracker step."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gest_drake.core.camera import mask_centroid
+from gest_drake.core.hand import ColourModel, HandConfig, HandObservation, HandTracker, segment_video
+
+
+@pytest.fixture(scope="module")
+def takes():
+    from gest_drake.demonstrator.scene import render_take
+    from gest_drake.demonstrator.take import sample_take, take_seed
+
+    return {g: render_take(sample_take(f"hand_{g}", g, "validation", take_seed(0, g, 0))) for g in (1, 2, 3, 4)}
+
+
+def _scores(obs, truth):
+    ious, errs, face_closer = [], [], []
+    for o, m, hand, face in zip(obs, truth["hand_mask"], truth["hand_px"], truth["face_px"]):
+        union = (o.mask | m).sum()
+        ious.append((o.mask & m).sum() / union if union else 1.0)
+        errs.append(np.linalg.norm(o.centroid - mask_centroid(m)) if o.found else np.inf)
+        if o.found:
+            face_closer.append(np.linalg.norm(o.centroid - face) < np.linalg.norm(o.centroid - hand))
+    return np.median(ious), np.median(errs), np.mean(face_closer)
+
+
+@pytest.mark.parametrize("gesture", [1, 2, 3, 4])
+def test_skin_accuracy_per_gesture(takes, gesture):
+    take = takes[gesture]
+    obs = segment_video(take.frames, seed=0)
+    iou, err, face_closer = _scores(obs, take.truth)
+    assert iou >= 0.85, iou
+    assert err <= 2.0, err
+    assert face_closer < 0.05
+    found = [o.centroid for o in obs if o.found]
+    assert np.median(np.linalg.norm(np.array(found) - take.truth["face_px"][0], axis=1)) > 10.0
+
+
+def test_calibrated_model_from_truth(takes):
+    take = takes[1]
+    model = ColourModel.calibrate(take.frames[:3], take.truth["hand_mask"][:3])
+    p = model.probability(take.frames[10])
+    m = take.truth["hand_mask"][10]
+    assert p.shape == m.shape and p.dtype == np.float32
+    assert p[m].mean() > 0.6 and p[~m].mean() < 0.05
+
+
+def test_glove():
+    from gest_drake.demonstrator.scene import render_take
+    from gest_drake.demonstrator.take import sample_take, take_seed
+
+    take = render_take(sample_take("glove", 3, "validation", take_seed(0, 3, 0), glove=True))
+    obs = segment_video(take.frames, seed=0, colour=ColourModel.glove())
+    iou, err, _ = _scores(obs, take.truth)
+    assert iou >= 0.85 and err <= 2.0
+
+
+def test_leaves_and_reenters_view(takes):
+    take = takes[3]
+    frames = take.frames.copy()
+    masks = take.truth["hand_mask"]
+    absent = range(25, 40)
+    # The hand leaves the view: its pixels are painted with the wall colour (sampled far from the person).
+    wall = np.median(take.frames[0][:10, :10].reshape(-1, 3), axis=0).astype(np.uint8)
+    for k in absent:
+        frames[k][masks[k]] = wall
+    obs = segment_video(frames, seed=0)
+    assert not any(obs[k].found for k in list(absent)[3:])
+    for k in list(absent)[3:]:
+        assert obs[k].area == 0 and not obs[k].mask.any() and np.all(obs[k].centroid == 0)
+    back = [obs[k].found for k in range(absent[-1] + 1, absent[-1] + 6)]
+    assert any(back[:4]), back
+    k = absent[-1] + 5
+    assert np.linalg.norm(obs[k].centroid - mask_centroid(masks[k])) < 3.0
+
+
+def test_deterministic_and_pure(takes):
+    frames = takes[2].frames[:12]
+    tracker = HandTracker(seed=7)
+    state = tracker.initial_state()
+    for f in frames[:6]:
+        _, state = tracker.step(f, state)
+    pop = state.population.copy()
+    obs_a, next_a = tracker.step(frames[6], state)
+    obs_b, next_b = tracker.step(frames[6], state)
+    assert np.array_equal(state.population, pop)  # the input state is not mutated
+    assert np.array_equal(obs_a.mask, obs_b.mask) and np.array_equal(next_a.population, next_b.population)
+    a = segment_video(frames, seed=3)
+    b = segment_video(frames, seed=3)
+    assert all(np.array_equal(x.centroid, y.centroid) and np.array_equal(x.mask, y.mask) for x, y in zip(a, b))
+    assert state.population.shape == (120, 10) and state.fitness.shape == (120,)
+
+
+def test_config_cites_table_1():
+    c = HandConfig()
+    assert (c.chromosome_length, c.population, c.evaluations, c.crossover_rate, c.mutation_rate) == (10, 120, 300, 0.2, 1.0)
+    with pytest.raises(ValueError):
+        HandTracker(dataclasses.replace(c, batch=7))
+
+
+def test_bad_input():
+    tracker = HandTracker()
+    state = tracker.initial_state()
+    with pytest.raises(ValueError):
+        tracker.step(np.zeros((120, 160), np.uint8), state)
+    with pytest.raises(ValueError):
+        tracker.step(np.zeros((120, 160, 3), np.float64), state)
+    with pytest.raises(ValueError):
+        tracker.step(np.zeros((4, 4, 3), np.uint8), state)
+    _, state = tracker.step(np.full((120, 160, 3), 200, np.uint8), state)
+    with pytest.raises(ValueError):
+        tracker.step(np.zeros((121, 161, 3), np.uint8), state)
+    # odd sizes and hand-free frames: not found, zero area, never NaN
+    rng = np.random.default_rng(0)
+    for shape in [(121, 161, 3), (37, 53, 3)]:
+        obs = segment_video(rng.integers(0, 256, (4,) + shape, dtype=np.uint8)[..., [0, 0, 0]] // 2 + 60)
+        for o in obs:
+            assert isinstance(o, HandObservation) and not o.found and o.area == 0
+            assert np.all(np.isfinite(o.centroid)) and o.mask.shape == shape[:2]
