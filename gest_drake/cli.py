@@ -33,7 +33,7 @@ are being built. After Nope et al.,
 clustering and imitative behavior generation for partner robots"."""
 
 EPILOG = """\
-coming next: observe, train, imitate, evaluate, demo, figure.
+coming next: train, imitate, evaluate, demo, figure.
 Run 'gest-drake COMMAND --help' for a command's options. Set GEST_DRAKE_DEBUG=1 to get a traceback
 instead of a one-line error."""
 
@@ -131,8 +131,50 @@ def _run_bench(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# observe
 
-_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_bench)
+
+def _add_observe(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "observe", help="run the perception diagram on a video and record what it saw per frame",
+        description="Runs video_source -> hand_segmenter (HSV + SSGA-1) -> affine_flow -> tuned_neurons -> "
+                    "motion_history on VIDEO and records per frame: found, centroid (image frame: x right, "
+                    "y up, origin at the image centre, px), area (px), theta [v0, vx, vy, u0, ux, uy] "
+                    "(px/frame) and the 36-bin MHI histogram (Eq. 4).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("video", metavar="VIDEO", help="a colour video file (any format OpenCV reads)")
+    parser.add_argument("--out", metavar="FILE.npz", help="write the per-frame arrays here (atomically)")
+    parser.add_argument("--mst", action="store_true", help="also record the MST population (T x 3 x 12 x N)")
+    parser.add_argument("--json", action="store_true", help="print the per-frame results as JSON")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the SSGA-1 tracker")
+    parser.set_defaults(run=_run_observe, parser=parser)
+
+
+def _run_observe(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+
+    from gest_drake.diagrams import build_perception_diagram, run_perception
+    from gest_drake.store import save_npz_atomic
+    from gest_drake.systems.video_source import VideoSource
+
+    perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
+    result = run_perception(perception, keep_mst=args.mst, progress=not args.json)
+    if args.out:
+        save_npz_atomic(args.out, **result)
+    if args.json:
+        print(json.dumps({key: np.asarray(value).tolist() for key, value in result.items()}))
+    else:
+        found = result["found"]
+        print(f"{args.video}: {len(found)} frames, hand found on {found.mean():.0%}"
+              + (f"; wrote {args.out}" if args.out else ""))
+    return 0
+
+
+# --------------------------------------------------------------------------------------------------
+
+_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_bench, _add_observe)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -112,3 +112,23 @@ def test_dataset_command_on_a_complete_dataset(tiny_dataset_copy, capsys):
     assert capsys.readouterr().out == ""
     assert cli.main(arguments + ["--seed", "1"]) == 2
     assert "pick another folder" in _single_error_line(capsys)
+
+
+def test_observe_writes_per_frame_results(tmp_path):
+    import numpy as np
+
+    from gest_drake.cli import main
+    from gest_drake.demonstrator.scene import render_take
+    from gest_drake.demonstrator.take import sample_take, take_seed
+    from gest_drake.store import load_npz
+    from gest_drake.video import write_video
+
+    take = render_take(sample_take("o", 1, "validation", take_seed(0, 1, 30)))
+    video = tmp_path / "take.avi"
+    write_video(video, take.frames, take.spec.fps)
+    out = tmp_path / "observed.npz"
+    assert main(["observe", str(video), "--out", str(out), "--json"]) == 0
+    result = load_npz(out)
+    assert result["theta"].shape == (len(take.frames), 6) and result["histogram"].shape == (len(take.frames), 36)
+    assert result["found"].mean() > 0.8
+    assert main(["observe", str(tmp_path / "missing.avi")]) == 2

@@ -1,0 +1,221 @@
+"""The perception stages as thin Drake LeafSystems over the numpy cores.
+
+Timing (gest_drake.systems.timing): frame k is on the ``image`` input from t_k = k / fps.
+
+- :class:`HandSegmenter` takes it at t_k + 0.1 / fps (a periodic unrestricted update) and keeps, in its
+  context, the SSGA-1 tracker state, the observation and the last two grey frames.
+- :class:`AffineFlow` and :class:`TunedNeurons` are stateless: their outputs are functions of the
+  segmenter's state, so they too reflect frame k (the flow from frame k-1 to frame k) from t_k + 0.1 / fps.
+- :class:`MotionHistoryImage` takes the MST responses at t_k + 0.2 / fps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.sensors import ImageRgba8U
+
+from gest_drake.core import flow as flow_core
+from gest_drake.core import mhi as mhi_core
+from gest_drake.core import neurons as neuron_core
+from gest_drake.core.hand import ColourModel, HandConfig, HandObservation, HandTracker
+from gest_drake.systems.timing import HISTORY_OFFSET, SEGMENT_OFFSET
+
+
+@dataclass(frozen=True)
+class SegmentedFrames:
+    """What the segmenter remembers of the last two frames (the affine flow's input).
+
+    Attributes:
+        previous_grey, grey: H x W uint8 greyscale frames k-1 and k (None before the first frame).
+        previous_mask, mask: H x W bool hand pixels of frames k-1 and k.
+        frame_count: how many frames have been segmented.
+    """
+
+    previous_grey: np.ndarray | None
+    grey: np.ndarray | None
+    previous_mask: np.ndarray
+    mask: np.ndarray
+    frame_count: int
+
+
+@dataclass(frozen=True)
+class FlowField:
+    """The smoothed affine flow field of one frame on the hand: u, v (H x W, image frame, px/frame) and
+    the hand mask it is meaningful on."""
+
+    u: np.ndarray
+    v: np.ndarray
+    mask: np.ndarray
+
+
+@dataclass(frozen=True)
+class _SegmenterMemory:
+    tracker: object
+    observation: HandObservation
+    frames: SegmentedFrames
+
+
+class HandSegmenter(LeafSystem):
+    """HSV colour model + SSGA-1 hand tracking (seed 001, section 2.1).
+
+    Input port ``image`` (ImageRgba8U, RGB camera frame). Output ports, all reflecting the last frame
+    taken (frame k from t_k + 0.1 / fps), no direct feedthrough:
+        hand_state (4): [found (0/1), centroid x, centroid y (image frame, px), area (px)]; zeros when
+            no hand is found.
+        hand_mask (H x W bool ndarray).
+        segmented_frames (:class:`SegmentedFrames`): the last two grey frames and masks, for the flow.
+    """
+
+    def __init__(self, width: int, height: int, fps: float, config: HandConfig | None = None,
+                 colour: ColourModel | None = None, seed: int = 0):
+        super().__init__()
+        self._size = (int(width), int(height))
+        self._tracker = HandTracker(config, colour, seed)
+        empty = np.zeros((height, width), bool)
+        initial = _SegmenterMemory(self._tracker.initial_state(), HandObservation.not_found(height, width),
+                                   SegmentedFrames(None, None, empty, empty, 0))
+        self._image = self.DeclareAbstractInputPort("image", AbstractValue.Make(ImageRgba8U(width, height)))
+        self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
+        state_only = {self.abstract_state_ticket(self._memory)}
+        self.DeclareVectorOutputPort("hand_state", BasicVector(4), self._calc_hand_state,
+                                     prerequisites_of_calc=state_only)
+        self.DeclareAbstractOutputPort("hand_mask", lambda: AbstractValue.Make(empty), self._calc_mask,
+                                       prerequisites_of_calc=state_only)
+        self.DeclareAbstractOutputPort("segmented_frames", lambda: AbstractValue.Make(initial.frames),
+                                       self._calc_frames, prerequisites_of_calc=state_only)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / fps, SEGMENT_OFFSET / fps, self._segment)
+
+    def _segment(self, context, state) -> None:
+        image = self._image.Eval(context)
+        if (image.width(), image.height()) != self._size:
+            raise ValueError(f"hand_segmenter expects {self._size[0]}x{self._size[1]} frames, "
+                             f"got {image.width()}x{image.height()}")
+        rgb = image.data[:, :, :3]
+        memory = context.get_abstract_state(self._memory).get_value()
+        observation, tracker = self._tracker.step(rgb, memory.tracker)
+        grey = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
+        old = memory.frames
+        frames = SegmentedFrames(old.grey, grey, old.mask, observation.mask, old.frame_count + 1)
+        state.get_mutable_abstract_state(self._memory).set_value(_SegmenterMemory(tracker, observation, frames))
+
+    def _observation(self, context) -> HandObservation:
+        return context.get_abstract_state(self._memory).get_value().observation
+
+    def _calc_hand_state(self, context, output) -> None:
+        o = self._observation(context)
+        output.SetFromVector([float(o.found), o.centroid[0], o.centroid[1], float(o.area)] if o.found
+                             else np.zeros(4))
+
+    def _calc_mask(self, context, output) -> None:
+        output.set_value(self._observation(context).mask)
+
+    def _calc_frames(self, context, output) -> None:
+        output.set_value(context.get_abstract_state(self._memory).get_value().frames)
+
+
+class AffineFlow(LeafSystem):
+    """Affine optical flow of the hand pixels (seed 000, Eq. 1-2).
+
+    Input port ``segmented_frames`` (:class:`SegmentedFrames`). Output ports (direct feedthrough; the
+    motion from frame k-1 to frame k):
+        theta (6): [v0, vx, vy, u0, ux, uy], image frame, px/frame; zeros when the hand was not found in
+            frame k-1 or the estimate is degenerate (never NaN).
+        flow_field (:class:`FlowField`): the flow theta implies, on frame k-1's hand pixels.
+    """
+
+    def __init__(self, width: int, height: int, config: flow_core.FlowConfig | None = None):
+        super().__init__()
+        self._size = (int(width), int(height))
+        self._config = config or flow_core.FlowConfig()
+        empty = np.zeros((height, width), bool)
+        self._frames = self.DeclareAbstractInputPort(
+            "segmented_frames", AbstractValue.Make(SegmentedFrames(None, None, empty, empty, 0)))
+        self.DeclareVectorOutputPort("theta", BasicVector(6), self._calc_theta)
+        zeros = np.zeros((height, width))
+        self.DeclareAbstractOutputPort("flow_field", lambda: AbstractValue.Make(FlowField(zeros, zeros, empty)),
+                                       self._calc_field)
+
+    def _theta(self, context) -> np.ndarray:
+        frames = self._frames.Eval(context)
+        if frames.previous_grey is None or not frames.previous_mask.any():
+            return np.zeros(6)
+        return flow_core.affine_flow(frames.previous_grey, frames.grey, frames.previous_mask, self._config)
+
+    def _calc_theta(self, context, output) -> None:
+        output.SetFromVector(self._theta(context))
+
+    def _calc_field(self, context, output) -> None:
+        theta = self.GetOutputPort("theta").Eval(context)
+        width, height = self._size
+        u, v = flow_core.affine_flow_field(theta, height, width)
+        output.set_value(FlowField(u, v, self._frames.Eval(context).previous_mask))
+
+
+class TunedNeurons(LeafSystem):
+    """Gaussian-tuned V1/MT direction and MST pattern neurons over receptive fields (seed 000, Eq. 3).
+
+    Input port ``flow_field`` (:class:`FlowField`). Output ports (direct feedthrough, same frame as the
+    flow), arrays (3 speeds, 12 angles, N receptive fields) in [0, 1]:
+        v1_mt: direction channels (0 = +x, counterclockwise, 30 degrees apart).
+        mst: pattern-angle channels (expansion 0, clockwise 90, contraction 180, counterclockwise 270).
+    """
+
+    def __init__(self, width: int, height: int, config: neuron_core.NeuronConfig | None = None):
+        super().__init__()
+        self.fields = neuron_core.ReceptiveFields(width, height, config)
+        self._config = self.fields.config
+        empty = np.zeros((height, width), bool)
+        zeros = np.zeros((height, width))
+        silent = np.zeros((len(self._config.speeds), len(self._config.directions_deg), self.fields.count))
+        self._flow = self.DeclareAbstractInputPort("flow_field", AbstractValue.Make(FlowField(zeros, zeros, empty)))
+        self.DeclareAbstractOutputPort("v1_mt", lambda: AbstractValue.Make(silent.copy()), self._calc_v1_mt)
+        self.DeclareAbstractOutputPort("mst", lambda: AbstractValue.Make(silent.copy()), self._calc_mst)
+
+    def _responses(self, context) -> neuron_core.NeuronResponses:
+        field = self._flow.Eval(context)
+        return neuron_core.neuron_responses(field.u, field.v, field.mask, self.fields, self._config)
+
+    def _calc_v1_mt(self, context, output) -> None:
+        output.set_value(self._responses(context).v1_mt)
+
+    def _calc_mst(self, context, output) -> None:
+        output.set_value(self._responses(context).mst)
+
+
+class MotionHistoryImage(LeafSystem):
+    """Motion history image of the MST channels and its Eq. 4 histogram (seed 000, section 2.2.2).
+
+    Input port ``mst`` (3 x 12 x N responses). State: the history (same shape), updated at
+    t_k + 0.2 / fps with mhi_step (memory ``duration`` frames). Output ports (state only, frame k from
+    t_k + 0.2 / fps): ``history`` (3 x 12 x N) and ``histogram`` (36, speed-major: speed 0 angles 0..330,
+    then speed 1, then speed 2).
+    """
+
+    def __init__(self, shape: tuple[int, int, int], fps: float, duration: int = mhi_core.PAPER_DURATION):
+        super().__init__()
+        self._duration = int(duration)
+        zeros = np.zeros(shape)
+        self._mst = self.DeclareAbstractInputPort("mst", AbstractValue.Make(zeros))
+        self._history = self.DeclareAbstractState(AbstractValue.Make(zeros))
+        state_only = {self.abstract_state_ticket(self._history)}
+        self.DeclareAbstractOutputPort("history", lambda: AbstractValue.Make(zeros), self._calc_history,
+                                       prerequisites_of_calc=state_only)
+        self.DeclareVectorOutputPort("histogram", BasicVector(shape[0] * shape[1]), self._calc_histogram,
+                                     prerequisites_of_calc=state_only)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / fps, HISTORY_OFFSET / fps, self._update)
+
+    def _update(self, context, state) -> None:
+        history = context.get_abstract_state(self._history).get_value()
+        new = mhi_core.mhi_step(history, self._mst.Eval(context), self._duration)
+        state.get_mutable_abstract_state(self._history).set_value(new)
+
+    def _calc_history(self, context, output) -> None:
+        output.set_value(context.get_abstract_state(self._history).get_value())
+
+    def _calc_histogram(self, context, output) -> None:
+        output.SetFromVector(mhi_core.histogram(context.get_abstract_state(self._history).get_value()))

@@ -1,0 +1,116 @@
+"""System-level tests of the perception LeafSystems and the whole perception diagram."""
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.sensors import ImageRgba8U
+
+from gest_drake.core.flow import affine_flow_field
+from gest_drake.core.mhi import histogram, mhi_step
+from gest_drake.core.neurons import neuron_responses
+from gest_drake.demonstrator.scene import render_take
+from gest_drake.demonstrator.take import sample_take, take_seed
+from gest_drake.diagrams import build_perception_diagram, run_perception
+from gest_drake.systems.perception import (AffineFlow, FlowField, HandSegmenter, MotionHistoryImage, SegmentedFrames,
+                                           TunedNeurons)
+from gest_drake.systems.video_source import VideoSource
+
+W, H = 64, 48
+
+
+def textured(seed=0):
+    import cv2
+    noise = np.random.default_rng(seed).random((H, W)).astype(np.float32)
+    return np.clip(cv2.GaussianBlur(noise, (0, 0), 2.0) * 255 * 3 - 200, 0, 255).astype(np.uint8)
+
+
+def test_hand_segmenter_ports_and_feedthrough():
+    segmenter = HandSegmenter(W, H, fps=30.0)
+    assert segmenter.num_input_ports() == 1 and segmenter.num_output_ports() == 3
+    assert segmenter.GetOutputPort("hand_state").size() == 4
+    for index in range(segmenter.num_output_ports()):
+        assert not segmenter.HasDirectFeedthrough(0, index)  # outputs reflect the state: the last frame taken
+    context = segmenter.CreateDefaultContext()
+    np.testing.assert_array_equal(segmenter.GetOutputPort("hand_state").Eval(context), np.zeros(4))
+
+
+def test_hand_segmenter_reports_nothing_on_a_frame_without_a_hand():
+    segmenter = HandSegmenter(W, H, fps=30.0)
+    context = segmenter.CreateDefaultContext()
+    image = ImageRgba8U(W, H)
+    image.mutable_data[:] = (40, 90, 160, 255)  # blue wall, no skin
+    segmenter.GetInputPort("image").FixValue(context, AbstractValue.Make(image))
+    Simulator(segmenter, context).AdvanceTo((2 + 0.15) / 30.0)  # three frames taken, at 0.1/30 + k/30
+    hand = segmenter.GetOutputPort("hand_state").Eval(context)
+    np.testing.assert_array_equal(hand, np.zeros(4))
+    frames = segmenter.GetOutputPort("segmented_frames").Eval(context)
+    assert frames.frame_count == 3 and frames.grey.shape == (H, W)
+    assert not segmenter.GetOutputPort("hand_mask").Eval(context).any()
+
+
+def test_affine_flow_system_equals_the_core_and_is_zero_without_a_hand():
+    system = AffineFlow(W, H)
+    assert system.HasDirectFeedthrough(0, 0)
+    context = system.CreateDefaultContext()
+    previous = textured()
+    current = np.roll(previous, 1, axis=1)  # one pixel to the right
+    mask = np.zeros((H, W), bool)
+    mask[12:36, 16:48] = True
+    system.GetInputPort("segmented_frames").FixValue(
+        context, AbstractValue.Make(SegmentedFrames(previous, current, mask, mask, 2)))
+    theta = system.GetOutputPort("theta").Eval(context)
+    assert theta[3] == pytest.approx(1.0, abs=0.05) and abs(theta[0]) < 0.05
+    field = system.GetOutputPort("flow_field").Eval(context)
+    u, v = affine_flow_field(theta, H, W)
+    np.testing.assert_array_equal(field.u, u)
+    np.testing.assert_array_equal(field.mask, mask)
+    system.GetInputPort("segmented_frames").FixValue(
+        context, AbstractValue.Make(SegmentedFrames(None, current, np.zeros((H, W), bool), mask, 1)))
+    np.testing.assert_array_equal(system.GetOutputPort("theta").Eval(context), np.zeros(6))
+
+
+def test_tuned_neurons_system_equals_the_core():
+    system = TunedNeurons(W, H)
+    context = system.CreateDefaultContext()
+    mask = np.zeros((H, W), bool)
+    mask[10:40, 10:50] = True
+    u, v = affine_flow_field([0, 0.1, 0, 0, 0, -0.1], H, W)  # counterclockwise rotation
+    system.GetInputPort("flow_field").FixValue(context, AbstractValue.Make(FlowField(u, v, mask)))
+    expected = neuron_responses(u, v, mask, system.fields)
+    np.testing.assert_array_equal(system.GetOutputPort("mst").Eval(context), expected.mst)
+    np.testing.assert_array_equal(system.GetOutputPort("v1_mt").Eval(context), expected.v1_mt)
+    assert system.HasDirectFeedthrough(0, 0)
+
+
+def test_motion_history_system_steps_like_the_core():
+    shape = (3, 12, 5)
+    system = MotionHistoryImage(shape, fps=30.0, duration=5)
+    context = system.CreateDefaultContext()
+    assert not system.HasDirectFeedthrough(0, 0) and system.GetOutputPort("histogram").size() == 36
+    response = np.random.default_rng(1).random(shape)
+    system.GetInputPort("mst").FixValue(context, AbstractValue.Make(response))
+    Simulator(system, context).AdvanceTo(0.25 / 30.0)  # one update, at 0.2 / 30
+    expected = mhi_step(np.zeros(shape), response, 5)
+    np.testing.assert_array_equal(system.GetOutputPort("history").Eval(context), expected)
+    np.testing.assert_array_equal(system.GetOutputPort("histogram").Eval(context), histogram(expected))
+
+
+@pytest.fixture(scope="module")
+def rotating_take():
+    return render_take(sample_take("v", 3, "validation", take_seed(0, 3, 20)))
+
+
+def test_whole_perception_diagram_runs_a_video_end_to_end(rotating_take):
+    take = rotating_take
+    perception = build_perception_diagram(VideoSource(take.frames, take.spec.fps))
+    result = run_perception(perception, keep_mst=True)
+    T = len(take.frames)
+    assert result["theta"].shape == (T, 6) and result["histogram"].shape == (T, 36)
+    assert result["mst"].shape[:3] == (T, 3, 12)
+    for name in ("centroid", "area", "theta", "histogram", "mst"):
+        assert np.all(np.isfinite(result[name])), name
+    assert result["found"].mean() > 0.9
+    errors = np.linalg.norm(result["centroid"] - take.truth["hand_px"], axis=1)[result["found"]]
+    assert np.median(errors) <= 2.0
+    assert np.all(result["histogram"] >= 0) and result["histogram"].max() > 0
