@@ -13,16 +13,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from pydrake.systems.sensors import ImageRgba8U
 
 from gest_drake.core import flow as flow_core
 from gest_drake.core import mhi as mhi_core
 from gest_drake.core import neurons as neuron_core
-from gest_drake.core.hand import ColourModel, HandConfig, HandObservation, HandTracker
+from gest_drake.core.hand import ColourModel, HandConfig, HandObservation, HandTracker, TrackerState
 from gest_drake.systems.timing import HISTORY_OFFSET, SEGMENT_OFFSET
 
 
@@ -55,9 +54,11 @@ class FlowField:
 
 @dataclass(frozen=True)
 class _SegmenterMemory:
-    tracker: object
-    observation: HandObservation
-    frames: SegmentedFrames
+    """The tracker's states after frames k-1 and k: each holds its frame's grey image and observation,
+    so the flow's input and the outputs derive from them."""
+
+    previous: TrackerState
+    current: TrackerState
 
 
 class HandSegmenter(LeafSystem):
@@ -76,9 +77,9 @@ class HandSegmenter(LeafSystem):
         super().__init__()
         self._size = (int(width), int(height))
         self._tracker = HandTracker(config, colour, seed)
-        empty = np.zeros((height, width), bool)
-        initial = _SegmenterMemory(self._tracker.initial_state(), HandObservation.not_found(height, width),
-                                   SegmentedFrames(None, None, empty, empty, 0))
+        self._not_found = HandObservation.not_found(height, width)
+        empty = self._not_found.mask
+        initial = _SegmenterMemory(self._tracker.initial_state(), self._tracker.initial_state())
         self._image = self.DeclareAbstractInputPort("image", AbstractValue.Make(ImageRgba8U(width, height)))
         self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
         state_only = {self.abstract_state_ticket(self._memory)}
@@ -86,7 +87,8 @@ class HandSegmenter(LeafSystem):
                                      prerequisites_of_calc=state_only)
         self.DeclareAbstractOutputPort("hand_mask", lambda: AbstractValue.Make(empty), self._calc_mask,
                                        prerequisites_of_calc=state_only)
-        self.DeclareAbstractOutputPort("segmented_frames", lambda: AbstractValue.Make(initial.frames),
+        self.DeclareAbstractOutputPort("segmented_frames",
+                                       lambda: AbstractValue.Make(SegmentedFrames(None, None, empty, empty, 0)),
                                        self._calc_frames, prerequisites_of_calc=state_only)
         self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / fps, SEGMENT_OFFSET / fps, self._segment)
 
@@ -95,16 +97,15 @@ class HandSegmenter(LeafSystem):
         if (image.width(), image.height()) != self._size:
             raise ValueError(f"hand_segmenter expects {self._size[0]}x{self._size[1]} frames, "
                              f"got {image.width()}x{image.height()}")
-        rgb = image.data[:, :, :3]
-        memory = context.get_abstract_state(self._memory).get_value()
-        observation, tracker = self._tracker.step(rgb, memory.tracker)
-        grey = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
-        old = memory.frames
-        frames = SegmentedFrames(old.grey, grey, old.mask, observation.mask, old.frame_count + 1)
-        state.get_mutable_abstract_state(self._memory).set_value(_SegmenterMemory(tracker, observation, frames))
+        current = context.get_abstract_state(self._memory).get_value().current
+        _, tracker = self._tracker.step(image.data[:, :, :3], current)
+        state.get_mutable_abstract_state(self._memory).set_value(_SegmenterMemory(current, tracker))
+
+    def _observation_of(self, tracker: TrackerState) -> HandObservation:
+        return tracker.last if tracker.last is not None else self._not_found
 
     def _observation(self, context) -> HandObservation:
-        return context.get_abstract_state(self._memory).get_value().observation
+        return self._observation_of(context.get_abstract_state(self._memory).get_value().current)
 
     def _calc_hand_state(self, context, output) -> None:
         o = self._observation(context)
@@ -115,7 +116,11 @@ class HandSegmenter(LeafSystem):
         output.set_value(self._observation(context).mask)
 
     def _calc_frames(self, context, output) -> None:
-        output.set_value(context.get_abstract_state(self._memory).get_value().frames)
+        memory = context.get_abstract_state(self._memory).get_value()
+        # A tracker state's previous_grey is the grey image of the frame it has just taken.
+        output.set_value(SegmentedFrames(memory.previous.previous_grey, memory.current.previous_grey,
+                                         self._observation_of(memory.previous).mask,
+                                         self._observation_of(memory.current).mask, memory.current.frame_index))
 
 
 class AffineFlow(LeafSystem):
@@ -173,18 +178,26 @@ class TunedNeurons(LeafSystem):
         zeros = np.zeros((height, width))
         silent = np.zeros((len(self._config.speeds), len(self._config.directions_deg), self.fields.count))
         self._flow = self.DeclareAbstractInputPort("flow_field", AbstractValue.Make(FlowField(zeros, zeros, empty)))
-        self.DeclareAbstractOutputPort("v1_mt", lambda: AbstractValue.Make(silent.copy()), self._calc_v1_mt)
-        self.DeclareAbstractOutputPort("mst", lambda: AbstractValue.Make(silent.copy()), self._calc_mst)
+        # Both outputs come from one evaluation of the neurons, cached until the flow field changes.
+        self._responses = self.DeclareCacheEntry(
+            "neuron responses",
+            ValueProducer(lambda: AbstractValue.Make(neuron_core.NeuronResponses(silent, silent)),
+                          self._calc_responses),
+            {self._flow.ticket()})
+        self.DeclareAbstractOutputPort("v1_mt", lambda: AbstractValue.Make(silent.copy()), self._calc_v1_mt,
+                                       prerequisites_of_calc={self._responses.ticket()})
+        self.DeclareAbstractOutputPort("mst", lambda: AbstractValue.Make(silent.copy()), self._calc_mst,
+                                       prerequisites_of_calc={self._responses.ticket()})
 
-    def _responses(self, context) -> neuron_core.NeuronResponses:
+    def _calc_responses(self, context, value) -> None:
         field = self._flow.Eval(context)
-        return neuron_core.neuron_responses(field.u, field.v, field.mask, self.fields, self._config)
+        value.set_value(neuron_core.neuron_responses(field.u, field.v, field.mask, self.fields, self._config))
 
     def _calc_v1_mt(self, context, output) -> None:
-        output.set_value(self._responses(context).v1_mt)
+        output.set_value(self._responses.Eval(context).v1_mt)
 
     def _calc_mst(self, context, output) -> None:
-        output.set_value(self._responses(context).mst)
+        output.set_value(self._responses.Eval(context).mst)
 
 
 class MotionHistoryImage(LeafSystem):
