@@ -88,20 +88,29 @@ def _renderer_params(spec: TakeSpec) -> RenderEngineVtkParams:
     return params
 
 
-def build_demonstrator_diagram(spec: TakeSpec) -> DemonstratorDiagram:
-    """Builds the demonstrator diagram of ``spec``; exported ports: ``color_image`` (ImageRgba8U, with
-    sensor noise), ``label_image`` and ``hand_only_label_image`` (ImageLabel16I), ``joint_angles`` (6)."""
-    builder = DiagramBuilder()
-    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+def _demonstrator_plant(spec: TakeSpec, scene_graph: SceneGraph | None = None) -> MultibodyPlant:
+    """The finalised kinematic plant of the person of ``spec`` (with the room's geometry, when it is to be
+    rendered through ``scene_graph``)."""
     plant = MultibodyPlant(0.0)
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    if scene_graph is not None:
+        plant.RegisterAsSourceForSceneGraph(scene_graph)
     parser = Parser(plant)
     configure_parser(parser)
     parser.AddModelsFromString(
         demonstrator_sdf(spec.arm_scale, spec.body_scale, spec.hand_scale, spec.skin_rgb, spec.shirt_rgb,
                          spec.hand_rgb), "sdf")
-    parser.AddModelsFromString(clutter_sdf(spec.clutter, spec.background_rgb), "sdf")
+    if scene_graph is not None:
+        parser.AddModelsFromString(clutter_sdf(spec.clutter, spec.background_rgb), "sdf")
     plant.Finalize()
+    return plant
+
+
+def build_demonstrator_diagram(spec: TakeSpec) -> DemonstratorDiagram:
+    """Builds the demonstrator diagram of ``spec``; exported ports: ``color_image`` (ImageRgba8U, with
+    sensor noise), ``label_image`` and ``hand_only_label_image`` (ImageLabel16I), ``joint_angles`` (6)."""
+    builder = DiagramBuilder()
+    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+    plant = _demonstrator_plant(spec, scene_graph)
 
     scene_graph.AddRenderer(MAIN_RENDERER, MakeRenderEngineVtk(_renderer_params(spec)))
     scene_graph.AddRenderer(HAND_ONLY_RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
@@ -161,11 +170,13 @@ def kinematic_truth(spec: TakeSpec, built: DemonstratorDiagram | None = None) ->
     shoulder_cam / shoulder_px (the right shoulder), face_px (T x 2, centre of the face), camera_K
     (3 x 3), X_WC (4 x 4, camera pose in world), image_size (W, H).
     """
-    built = built or build_demonstrator_diagram(spec)
     times = spec.times
     T, H, W = len(times), spec.height, spec.width
     q = joint_trajectory(spec.gesture, spec.motion, times)
-    plant = built.plant
+    # Kinematics only: a rendering diagram's plant when the caller has one, else a bare plant.
+    plant = built.plant if built is not None else _demonstrator_plant(spec)
+    X_WC = built.X_WC if built is not None else camera_pose(spec)
+    K = intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
     plant_context = plant.CreateDefaultContext()
     hand_frame = plant.GetFrameByName("hand_center")
     shoulder_frame = plant.GetFrameByName("right_shoulder_link1")
@@ -175,19 +186,19 @@ def kinematic_truth(spec: TakeSpec, built: DemonstratorDiagram | None = None) ->
         plant.SetPositions(plant_context, q[k])
         hand_w[k] = hand_frame.CalcPoseInWorld(plant_context).translation()
         shoulder_w[k] = shoulder_frame.CalcPoseInWorld(plant_context).translation()
-    X_CW = built.X_WC.inverse()
+    X_CW = X_WC.inverse()
 
     def to_camera(p_w):
         return p_w @ X_CW.rotation().matrix().T + X_CW.translation()
 
     hand_cam, shoulder_cam = to_camera(hand_w), to_camera(shoulder_w)
-    face_cam = to_camera(np.array([[0.0, 0.0, 1.62 * spec.body_scale]]))
+    face_cam = to_camera(plant.GetFrameByName("face_center").CalcPoseInWorld(plant_context).translation()[None])
     return dict(
         joint_angles=q, times=times, fps=np.float64(spec.fps),
-        hand_cam=hand_cam, hand_px=project(hand_cam, built.K, W, H),
-        shoulder_cam=shoulder_cam, shoulder_px=project(shoulder_cam, built.K, W, H),
-        face_px=np.repeat(project(face_cam, built.K, W, H), T, axis=0),
-        camera_K=built.K, X_WC=built.X_WC.GetAsMatrix4(), image_size=np.array([W, H]),
+        hand_cam=hand_cam, hand_px=project(hand_cam, K, W, H),
+        shoulder_cam=shoulder_cam, shoulder_px=project(shoulder_cam, K, W, H),
+        face_px=np.repeat(project(face_cam, K, W, H), T, axis=0),
+        camera_K=K, X_WC=X_WC.GetAsMatrix4(), image_size=np.array([W, H]),
     )
 
 
@@ -220,8 +231,7 @@ def render_take(spec: TakeSpec) -> RenderedTake:
 
     truth = kinematic_truth(spec, built)
     area = hand_mask.sum(axis=(1, 2))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        visible_fraction = np.where(unoccluded_area > 0, area / np.maximum(unoccluded_area, 1), 0.0)
+    visible_fraction = np.where(unoccluded_area > 0, area / np.maximum(unoccluded_area, 1), 0.0)
     truth.update(
         hand_mask=hand_mask, hand_area_px=area.astype(np.int64),
         hand_visible_fraction=visible_fraction.astype(np.float64),

@@ -34,8 +34,8 @@ class VideoSource(LeafSystem):
         rgb = check_colour_frames(frames, name)
         self._fps = float(fps)
         self._num_frames, height, width = rgb.shape[:3]
-        self._rgba = np.concatenate([rgb, np.full(rgb.shape[:3] + (1,), 255, np.uint8)], axis=-1)
-        self._images = [self._to_image(frame) for frame in self._rgba]
+        rgba = np.concatenate([rgb, np.full(rgb.shape[:3] + (1,), 255, np.uint8)], axis=-1)
+        self._images = [self._to_image(frame) for frame in rgba]
         self.DeclareAbstractOutputPort("image", lambda: AbstractValue.Make(ImageRgba8U(width, height)),
                                        self._calc_image, prerequisites_of_calc={self.time_ticket()})
         self.DeclareVectorOutputPort("frame_index", BasicVector(1), self._calc_index,
