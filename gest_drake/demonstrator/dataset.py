@@ -197,14 +197,24 @@ def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = 
     return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove))
 
 
+def _video_name(take_id: str) -> str:
+    """The video's path relative to the dataset folder, as the manifest records it."""
+    return f"{VIDEO_DIR}/{take_id}{VIDEO_EXTENSION}"
+
+
+def _truth_name(take_id: str) -> str:
+    """The truth file's path relative to the dataset folder, as the manifest records it."""
+    return f"{TRUTH_DIR}/{take_id}.npz"
+
+
 def video_path(dataset_dir: os.PathLike | str, take_id: str) -> Path:
     """Where the video of take ``take_id`` lives in a dataset folder."""
-    return Path(dataset_dir) / VIDEO_DIR / f"{take_id}{VIDEO_EXTENSION}"
+    return Path(dataset_dir) / _video_name(take_id)
 
 
 def truth_path(dataset_dir: os.PathLike | str, take_id: str) -> Path:
     """Where the ground truth of take ``take_id`` lives in a dataset folder."""
-    return Path(dataset_dir) / TRUTH_DIR / f"{take_id}.npz"
+    return Path(dataset_dir) / _truth_name(take_id)
 
 
 def is_take_complete(dataset_dir: os.PathLike | str, take_id: str) -> bool:
@@ -222,8 +232,8 @@ def _manifest(settings: DatasetSettings, takes: list[TakeSpec], complete: bool) 
             "id": spec.take_id,
             "gesture": spec.gesture,
             "split": spec.split,
-            "video": f"{VIDEO_DIR}/{spec.take_id}{VIDEO_EXTENSION}",
-            "truth": f"{TRUTH_DIR}/{spec.take_id}.npz",
+            "video": _video_name(spec.take_id),
+            "truth": _truth_name(spec.take_id),
             "frames": spec.num_frames,
             "demonstrator": spec.to_json(),
         } for spec in takes],
