@@ -115,8 +115,6 @@ def test_dataset_command_on_a_complete_dataset(tiny_dataset_copy, capsys):
 
 
 def test_observe_writes_per_frame_results(tmp_path):
-    import numpy as np
-
     from gest_drake.cli import main
     from gest_drake.demonstrator.scene import render_take
     from gest_drake.demonstrator.take import sample_take, take_seed

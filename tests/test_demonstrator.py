@@ -39,7 +39,7 @@ def test_projection_lands_where_the_renderer_draws(size):
     context = built.diagram.CreateDefaultContext()
     labels = built.diagram.GetOutputPort("label_image").Eval(context).data[:, :, 0]
     # The sphere hides the person's chest: its pixels are the room-labelled pixels at the centre.
-    n_labels, components = cv2.connectedComponents((labels == 5).astype(np.uint8))
+    _, components = cv2.connectedComponents((labels == 5).astype(np.uint8))
     centre_label = components[height // 2, width // 2]
     mask = components == centre_label
     X_CW = np.linalg.inv(built.X_WC.GetAsMatrix4())
@@ -57,7 +57,6 @@ def test_gesture_paths_have_their_shapes(index):
     assert width[1] > 1.3 * height[1]
     assert height[2] > 1.3 * width[2]
     rotating = paths[3]
-    extent = max(width[3], height[3])
     step = np.median(np.linalg.norm(np.diff(rotating, axis=0), axis=1))
     assert np.linalg.norm(rotating[0] - rotating[-1]) < 2.5 * step  # whole cycles: the loop closes
     assert signed_area(rotating) > 0.3 * width[3] * height[3]  # counterclockwise, and round
