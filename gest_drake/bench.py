@@ -82,12 +82,93 @@ def _count_frames(dataset_dir: str) -> int:
     return int(sum(take["frames"] for take in read_manifest(dataset_dir)["takes"]))
 
 
-SUITES = {"render": bench_render, "dataset": bench_dataset}
+def _rendered_take(width: int, height: int, gesture: int = 3):
+    import dataclasses
+
+    from gest_drake.demonstrator.scene import render_take
+    from gest_drake.demonstrator.take import sample_take, take_seed
+
+    spec = sample_take("bench", gesture, "validation", take_seed(0, gesture, 0))
+    return render_take(dataclasses.replace(spec, width=width, height=height))
+
+
+def _per_frame_ms(step, count: int, repeats: int = 3) -> float:
+    return 1000 * _best_of(lambda: [step(k) for k in range(count)], repeats) / count
+
+
+def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
+    """Milliseconds per frame of each perception stage's core, of the whole perception diagram (Drake
+    simulator included), and of OpenCV's DIS (medium preset) and Farneback dense optical flow, all on the
+    same frames: one rendered rotating take per size (about 70 frames)."""
+    import cv2
+
+    from gest_drake.core import flow as flow_core
+    from gest_drake.core import mhi as mhi_core
+    from gest_drake.core import neurons as neuron_core
+    from gest_drake.core.hand import HandTracker
+    from gest_drake.diagrams import build_perception_diagram, run_perception
+    from gest_drake.systems.video_source import VideoSource
+
+    rows = []
+    for width, height in sizes:
+        take = _rendered_take(width, height)
+        frames, count, size = take.frames, len(take.frames), f"{width}x{height}"
+        grey = np.stack([cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY) for frame in frames])
+        tracker = HandTracker()
+        states = [tracker.initial_state()]
+        observations = []
+        for frame in frames:
+            observation, state = tracker.step(frame, states[-1])
+            observations.append(observation)
+            states.append(state)
+        masks = [observation.mask for observation in observations]
+        thetas = [flow_core.affine_flow(grey[k - 1], grey[k], masks[k - 1]) if k and masks[k - 1].any()
+                  else np.zeros(6) for k in range(count)]
+        fields = neuron_core.ReceptiveFields(width, height)
+
+        def neurons(k):
+            u, v = flow_core.affine_flow_field(thetas[k], height, width)
+            return neuron_core.neuron_responses(u, v, masks[max(k - 1, 0)], fields)
+
+        responses = [neurons(k).mst for k in range(count)]
+        histories = [np.zeros_like(responses[0])]
+        for response in responses:
+            histories.append(mhi_core.mhi_step(histories[-1], response))
+
+        def whole_diagram():
+            run_perception(build_perception_diagram(VideoSource(frames, take.spec.fps)))
+
+        dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)
+        stage_ms = {
+            "hand_segmenter (SSGA-1)": _per_frame_ms(lambda k: tracker.step(frames[k], states[k]), count),
+            "affine_flow": _per_frame_ms(lambda k: flow_core.affine_flow(grey[k - 1], grey[k], masks[k - 1])
+                                         if k and masks[k - 1].any() else None, count),
+            "tuned_neurons": _per_frame_ms(neurons, count),
+            "motion_history + histogram": _per_frame_ms(
+                lambda k: mhi_core.histogram(mhi_core.mhi_step(histories[k], responses[k])), count),
+            "whole perception diagram": 1000 * _best_of(whole_diagram, 3) / count,
+            "OpenCV DIS flow (medium)": _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count),
+            "OpenCV Farneback flow": _per_frame_ms(
+                lambda k: cv2.calcOpticalFlowFarneback(grey[k - 1], grey[k], None, 0.5, 3, 15, 3, 5, 1.2, 0),
+                count),
+        }
+        rows += [BenchRow("perception", f"{what} {size}", value, "ms/frame") for what, value in stage_ms.items()]
+    return rows
+
+
+# Every suite is called with the CLI's --jobs; only the dataset suite runs in parallel, the others
+# measure one core on purpose (per-frame costs).
+SUITES = {
+    "render": lambda jobs=None: bench_render(),
+    "perception": lambda jobs=None: bench_perception(),
+    "dataset": lambda jobs=None: bench_dataset(jobs=jobs),
+}
 
 
 def format_table(rows: list[BenchRow]) -> str:
     width = max(len(row.what) for row in rows)
-    lines = [f"{'suite':<9} {'what':<{width}}  figure"]
+    suite_width = max(len("suite"), *(len(row.suite) for row in rows))
+    lines = [f"{'suite':<{suite_width}} {'what':<{width}}  figure"]
     for row in rows:
-        lines.append(f"{row.suite:<9} {row.what:<{width}}  {row.value:10.2f} {row.unit}")
+        lines.append(f"{row.suite:<{suite_width}} {row.what:<{width}}  {row.value:10.2f} {row.unit}")
     return "\n".join(lines)

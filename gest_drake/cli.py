@@ -101,12 +101,14 @@ def _add_bench(subparsers) -> None:
     parser = subparsers.add_parser(
         "bench", help="measure how fast the stages run on this machine",
         description="Wall-clock benchmarks (best of three where repeated). Suites: render (ms per frame of "
-                    "the simulated camera at 160x120 and 320x240) and dataset (writing the default "
-                    "4 x 35-take dataset into a temporary folder; about two minutes on 2 cores). "
+                    "the simulated camera at 160x120 and 320x240), perception (ms per frame of each "
+                    "perception stage and of the whole perception diagram at 160x120 and 320x240, beside "
+                    "OpenCV's DIS and Farneback dense flow on the same frames) and dataset (writing the "
+                    "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores). "
                     "Figures go to the README's benchmark table.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("suites", nargs="*", metavar="SUITE", default=["render", "dataset"],
-                        help="which suites to run: render, dataset")
+    parser.add_argument("suites", nargs="*", metavar="SUITE", default=["render", "perception", "dataset"],
+                        help="which suites to run: render, perception, dataset")
     parser.add_argument("--jobs", type=int, metavar="N", default=None,
                         help="parallel jobs for the dataset suite (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
@@ -125,7 +127,7 @@ def _run_bench(args: argparse.Namespace) -> int:
         raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
     rows = []
     for suite in args.suites:
-        rows += bench.SUITES[suite](jobs=args.jobs) if suite == "dataset" else bench.SUITES[suite]()
+        rows += bench.SUITES[suite](jobs=args.jobs)
     print(json.dumps([row.to_json() for row in rows], indent=2) if args.json else bench.format_table(rows))
     return 0
 

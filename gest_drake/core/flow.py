@@ -236,7 +236,7 @@ def affine_flow_field(theta: np.ndarray, height: int, width: int) -> tuple[np.nd
         height, width: the image size.
     """
     v0, vx, vy, u0, ux, uy = np.asarray(theta, dtype=float)
-    cols, rows = np.meshgrid(np.arange(width), np.arange(height))
-    xy = pixel_to_image(cols, rows, width, height)
-    x, y = xy[..., 0], xy[..., 1]
-    return u0 + ux * x + uy * y, v0 + vx * x + vy * y
+    # Separable: x depends on the column only, y on the row only (one broadcast add, no meshgrid).
+    x = pixel_to_image(np.arange(width), np.zeros(width), width, height)[:, 0]
+    y = pixel_to_image(np.zeros(height), np.arange(height), width, height)[:, 1]
+    return np.add.outer(uy * y, u0 + ux * x), np.add.outer(vy * y, v0 + vx * x)

@@ -60,6 +60,11 @@ class _SegmenterMemory:
     previous: TrackerState
     current: TrackerState
 
+    def __deepcopy__(self, memo) -> "_SegmenterMemory":
+        # Drake clones abstract state with copy.deepcopy on every update; nothing here is ever
+        # modified in place (the tracker returns new states), so the copy can share it.
+        return self
+
 
 class HandSegmenter(LeafSystem):
     """HSV colour model + SSGA-1 hand tracking (seed 001, section 2.1).
@@ -140,10 +145,13 @@ class AffineFlow(LeafSystem):
         empty = np.zeros((height, width), bool)
         self._frames = self.DeclareAbstractInputPort(
             "segmented_frames", AbstractValue.Make(SegmentedFrames(None, None, empty, empty, 0)))
-        self.DeclareVectorOutputPort("theta", BasicVector(6), self._calc_theta)
+        # Functions of the input alone: without this, Drake would also recompute them whenever time moves.
+        input_only = {self._frames.ticket()}
+        self._theta_port = self.DeclareVectorOutputPort("theta", BasicVector(6), self._calc_theta,
+                                                        prerequisites_of_calc=input_only)
         zeros = np.zeros((height, width))
         self.DeclareAbstractOutputPort("flow_field", lambda: AbstractValue.Make(FlowField(zeros, zeros, empty)),
-                                       self._calc_field)
+                                       self._calc_field, prerequisites_of_calc=input_only)
 
     def _theta(self, context) -> np.ndarray:
         frames = self._frames.Eval(context)
@@ -155,7 +163,7 @@ class AffineFlow(LeafSystem):
         output.SetFromVector(self._theta(context))
 
     def _calc_field(self, context, output) -> None:
-        theta = self.GetOutputPort("theta").Eval(context)
+        theta = self._theta_port.Eval(context)
         width, height = self._size
         u, v = flow_core.affine_flow_field(theta, height, width)
         output.set_value(FlowField(u, v, self._frames.Eval(context).previous_mask))
@@ -203,32 +211,37 @@ class TunedNeurons(LeafSystem):
 class MotionHistoryImage(LeafSystem):
     """Motion history image of the MST channels and its Eq. 4 histogram (seed 000, section 2.2.2).
 
-    Input port ``mst`` (3 x 12 x N responses). State: the history (same shape), updated at
-    t_k + 0.2 / fps with mhi_step (memory ``duration`` frames). Output ports (state only, frame k from
-    t_k + 0.2 / fps): ``history`` (3 x 12 x N) and ``histogram`` (36, speed-major: speed 0 angles 0..330,
-    then speed 1, then speed 2).
+    Input port ``mst`` (3 x 12 x N responses). State: the history, a discrete state vector (the
+    flattened 3 x 12 x N array), updated at t_k + 0.2 / fps with mhi_step (memory ``duration`` frames).
+    A discrete update, unlike an unrestricted one, leaves the segmenter's abstract state and everything
+    computed from it (flow, neurons) valid in the cache, so they are not computed twice per frame.
+    Output ports (state only, frame k from t_k + 0.2 / fps): ``history`` (3 x 12 x N ndarray) and
+    ``histogram`` (36, speed-major: speed 0 angles 0..330, then speed 1, then speed 2).
     """
 
     def __init__(self, shape: tuple[int, int, int], fps: float, duration: int = mhi_core.PAPER_DURATION):
         super().__init__()
         self._duration = int(duration)
-        zeros = np.zeros(shape)
+        self._shape = tuple(int(n) for n in shape)
+        zeros = np.zeros(self._shape)
         self._mst = self.DeclareAbstractInputPort("mst", AbstractValue.Make(zeros))
-        self._history = self.DeclareAbstractState(AbstractValue.Make(zeros))
-        state_only = {self.abstract_state_ticket(self._history)}
+        self._history = self.DeclareDiscreteState(zeros.size)
+        state_only = {self.discrete_state_ticket(self._history)}
         self.DeclareAbstractOutputPort("history", lambda: AbstractValue.Make(zeros), self._calc_history,
                                        prerequisites_of_calc=state_only)
-        self.DeclareVectorOutputPort("histogram", BasicVector(shape[0] * shape[1]), self._calc_histogram,
-                                     prerequisites_of_calc=state_only)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / fps, HISTORY_OFFSET / fps, self._update)
+        self.DeclareVectorOutputPort("histogram", BasicVector(self._shape[0] * self._shape[1]),
+                                     self._calc_histogram, prerequisites_of_calc=state_only)
+        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / fps, HISTORY_OFFSET / fps, self._update)
 
-    def _update(self, context, state) -> None:
-        history = context.get_abstract_state(self._history).get_value()
-        new = mhi_core.mhi_step(history, self._mst.Eval(context), self._duration)
-        state.get_mutable_abstract_state(self._history).set_value(new)
+    def _history_of(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._history).value().reshape(self._shape)
+
+    def _update(self, context, discrete_state) -> None:
+        new = mhi_core.mhi_step(self._history_of(context), self._mst.Eval(context), self._duration)
+        discrete_state.get_mutable_vector(self._history).SetFromVector(new.reshape(-1))
 
     def _calc_history(self, context, output) -> None:
-        output.set_value(context.get_abstract_state(self._history).get_value())
+        output.set_value(self._history_of(context).copy())
 
     def _calc_histogram(self, context, output) -> None:
-        output.SetFromVector(mhi_core.histogram(context.get_abstract_state(self._history).get_value()))
+        output.SetFromVector(mhi_core.histogram(self._history_of(context)))
