@@ -33,7 +33,7 @@ are being built. After Nope et al.,
 clustering and imitative behavior generation for partner robots"."""
 
 EPILOG = """\
-coming next: train, imitate, evaluate, demo, figure.
+coming next: train, imitate, evaluate, demo.
 Run 'gest-drake COMMAND --help' for a command's options. Set GEST_DRAKE_DEBUG=1 to get a traceback
 instead of a one-line error."""
 
@@ -175,8 +175,53 @@ def _run_observe(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# figure
 
-_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_bench, _add_observe)
+
+def _add_figure(subparsers) -> None:
+    from gest_drake.figures import POPULATIONS
+
+    parser = subparsers.add_parser(
+        "figure", help="draw a figure of the papers for a video (neurons: seed 000's Figure 1)",
+        description="neurons: runs the perception diagram on VIDEO up to frame N and draws seed 000's "
+                    "Figure 1 for that frame: 3 rings (slow to fast speeds, inside out) x 12 angles "
+                    "(0 degrees on the right, counterclockwise) of neuron response maps, the frame with "
+                    "the hand outline in the centre.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("kind", choices=["neurons"], help="which figure")
+    parser.add_argument("video", metavar="VIDEO", help="a colour video file")
+    parser.add_argument("--frame", type=int, required=True, metavar="N", help="frame index (0 = first)")
+    parser.add_argument("--out", required=True, metavar="FILE.png", help="PNG file to write (atomically)")
+    parser.add_argument("--population", choices=POPULATIONS, default="mst",
+                        help="MST pattern neurons (the paper's figure) or V1/MT direction neurons")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the SSGA-1 tracker")
+    parser.set_defaults(run=_run_figure, parser=parser)
+
+
+def _run_figure(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from gest_drake.diagrams import build_perception_diagram, observe_frame
+    from gest_drake.figures import neuron_figure
+    from gest_drake.systems.video_source import VideoSource
+
+    if Path(args.out).suffix.lower() != ".png":
+        raise InvalidArgument("out", f"must name a .png file, not {args.out!r}")
+    if not Path(args.out).resolve().parent.is_dir():
+        raise InvalidArgument("out", f"names a folder that does not exist: {Path(args.out).parent}")
+    perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
+    seen = observe_frame(perception, args.frame)
+    fields = perception.neurons.fields
+    neuron_figure(seen[args.population], fields, args.out, frame_rgb=seen["image"], hand_mask=seen["hand_mask"],
+                  population=args.population, title=f"{Path(args.video).name}, frame {args.frame}",
+                  speeds=tuple(fields.config.speeds))
+    print(f"wrote {args.out}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------------
+
+_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_bench, _add_observe, _add_figure)
 
 
 def build_parser() -> argparse.ArgumentParser:

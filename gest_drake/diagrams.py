@@ -88,3 +88,25 @@ def run_perception(perception: PerceptionDiagram, keep_mst: bool = False, progre
     if keep_mst:
         result["mst"] = np.stack(mst)
     return result
+
+
+def observe_frame(perception: PerceptionDiagram, frame: int) -> dict:
+    """Simulates the perception diagram up to frame ``frame`` and returns what it holds for that frame:
+    image (H x W x 3 uint8), hand_mask (H x W bool), v1_mt and mst (3 x 12 x N) and hand_state (4).
+
+    Raises:
+        InvalidArgument: ``frame`` is outside the video.
+    """
+    from gest_drake.errors import InvalidArgument
+
+    count = perception.source.num_frames
+    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or not 0 <= frame < count:
+        raise InvalidArgument("frame", f"must be a frame index from 0 to {count - 1}, not {frame!r}")
+    diagram = perception.diagram
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(0)
+    simulator.AdvanceTo(frame_read_time(int(frame), perception.source.fps))
+    context = simulator.get_context()
+    value = {name: diagram.GetOutputPort(name).Eval(context) for name in ("hand_mask", "v1_mt", "mst", "hand_state")}
+    value["image"] = diagram.GetOutputPort("image").Eval(context).data[:, :, :3].copy()
+    return value
