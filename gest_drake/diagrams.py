@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from gest_drake.core.features import direction_distribution
 from gest_drake.core.flow import FlowConfig
 from gest_drake.core.hand import ColourModel, HandConfig
 from gest_drake.core.neurons import NeuronConfig
@@ -62,15 +63,18 @@ def run_perception(perception: PerceptionDiagram, keep_mst: bool = False, progre
     """Simulates the perception diagram over the whole video, reading every output once per frame.
 
     Returns arrays per frame (T = number of frames): found (T), centroid (T x 2, image frame), area (T),
-    theta (T x 6), histogram (T x 36), and with ``keep_mst`` the MST population (T x 3 x 12 x N).
+    theta (T x 6), histogram (T x 36), direction (T x 12, the V1/MT direction distribution,
+    gest_drake.core.features.direction_distribution), and with ``keep_mst`` the MST population
+    (T x 3 x 12 x N); plus fps and image_size [width, height].
     """
     diagram = perception.diagram
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0)
     context = simulator.get_mutable_context()
     fps, count = perception.source.fps, perception.source.num_frames
-    ports = {name: diagram.GetOutputPort(name) for name in ("hand_state", "theta", "histogram", "mst")}
+    ports = {name: diagram.GetOutputPort(name) for name in ("hand_state", "theta", "histogram", "mst", "v1_mt")}
     hand, theta, hist, mst = np.zeros((count, 4)), np.zeros((count, 6)), np.zeros((count, 36)), []
+    direction = np.zeros((count, 12))
     frames = range(count)
     if progress:
         from tqdm import tqdm
@@ -81,10 +85,12 @@ def run_perception(perception: PerceptionDiagram, keep_mst: bool = False, progre
         hand[k] = ports["hand_state"].Eval(context)
         theta[k] = ports["theta"].Eval(context)
         hist[k] = ports["histogram"].Eval(context)
+        direction[k] = direction_distribution(ports["v1_mt"].Eval(context))
         if keep_mst:
             mst.append(ports["mst"].Eval(context).copy())
+    image = perception.source.GetOutputPort("image").Allocate().get_value()
     result = dict(found=hand[:, 0] > 0.5, centroid=hand[:, 1:3], area=hand[:, 3], theta=theta, histogram=hist,
-                  fps=np.float64(fps))
+                  direction=direction, fps=np.float64(fps), image_size=np.array([image.width(), image.height()]))
     if keep_mst:
         result["mst"] = np.stack(mst)
     return result

@@ -1,0 +1,216 @@
+"""What the learned stages see: per-frame features for the GRNN visuo-motor map and per-take features
+for the SOM gesture classifier, for the ``paper`` and ``default`` presets.
+
+Everything is in the image frame (x right, y up, origin at the image centre) with lengths divided by
+the image height, so a take seen at 160x120 and at 320x240 gives the same features.
+
+Per frame (GRNN input, seed 000 section 2.2.3):
+
+- ``paper``: the Eq. 4 MHI histogram (36), as in the paper.
+- ``default``: the histogram (36), the V1/MT direction distribution (12: the direction channels
+  averaged over the receptive fields and summed over the speeds), the hand position (2) and size
+  (sqrt(area), 1) and the hand's translational velocity (u0, v0 of theta, 2): 53 features. The MST
+  pattern histogram of a 100-250 px hand is a weak cue of the arm's pose; where the hand is says most.
+
+Per take (SOM input, seed 001 section 2.2):
+
+- ``paper``: the SNN's pulse sums divided by the number of frames (25).
+- ``default``: the pulse sums (25), the direction distribution of the whole take (12), the MST
+  pattern-angle distribution (12) and five path descriptors: elongation log(std x / std y), rotation
+  (the mean signed angular step of the hand about the path's centre, radians per frame, positive
+  counterclockwise), size variation std(s) / mean(s) and path extent sqrt(var x + var y) / mean(s) with
+  s = sqrt(area), and the mean speed |dG| / mean(s) per frame. 54 features.
+
+The per-take features are computed from running sums (:class:`TakeSums`), so a Drake system can keep
+them as a fixed-size state vector and classify a take while it plays; a whole take at once gives the
+same sums (to rounding).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gest_drake.errors import InvalidArgument
+
+PRESETS = ("paper", "default")
+N_HISTOGRAM = 36
+N_DIRECTIONS = 12
+N_PULSES = 25
+FRAME_FEATURES = {"paper": N_HISTOGRAM, "default": N_HISTOGRAM + N_DIRECTIONS + 5}
+TAKE_FEATURES = {"paper": N_PULSES, "default": N_PULSES + 2 * N_DIRECTIONS + 5}
+# Elongation is clipped so a take whose hand moves along one axis only stays finite.
+_MAX_LOG_ELONGATION = 3.0
+
+
+def check_preset(preset: str) -> str:
+    if preset not in PRESETS:
+        raise InvalidArgument("preset", f"must be one of {', '.join(PRESETS)}, not {preset!r}")
+    return preset
+
+
+def direction_distribution(v1_mt: np.ndarray) -> np.ndarray:
+    """(..., 3, 12, N) V1/MT responses -> (..., 12): mean over receptive fields, summed over speeds."""
+    return np.asarray(v1_mt, dtype=float).mean(axis=-1).sum(axis=-2)
+
+
+def angle_distribution(histogram: np.ndarray) -> np.ndarray:
+    """(..., 36) speed-major Eq. 4 histograms -> (..., 12): summed over the 3 speeds."""
+    histogram = np.asarray(histogram, dtype=float)
+    return histogram.reshape(histogram.shape[:-1] + (3, N_DIRECTIONS)).sum(axis=-2)
+
+
+def frame_features(preset: str, histogram: np.ndarray, direction: np.ndarray | None = None,
+                   hand_state: np.ndarray | None = None, theta: np.ndarray | None = None,
+                   image_height: int | None = None) -> np.ndarray:
+    """GRNN input rows for T frames (or one frame, 1-D inputs).
+
+    Args:
+        preset: "paper" or "default".
+        histogram: (T, 36) Eq. 4 histograms.
+        direction: (T, 12) direction distributions (:func:`direction_distribution`); default only.
+        hand_state: (T, 4) [found, x, y, area] (image frame, px); default only.
+        theta: (T, 6) affine flow [v0, vx, vy, u0, ux, uy] (px/frame); default only.
+        image_height: pixels; default only.
+
+    Returns:
+        (T, FRAME_FEATURES[preset]) float64 (1-D for 1-D inputs).
+    """
+    check_preset(preset)
+    histogram = np.asarray(histogram, dtype=float)
+    single = histogram.ndim == 1
+    histogram = np.atleast_2d(histogram)
+    if preset == "paper":
+        out = histogram
+    else:
+        if direction is None or hand_state is None or theta is None or not image_height:
+            raise InvalidArgument("preset", "'default' needs direction, hand_state, theta and image_height")
+        hand = np.atleast_2d(np.asarray(hand_state, dtype=float))
+        theta = np.atleast_2d(np.asarray(theta, dtype=float))
+        found = hand[:, :1] > 0.5
+        position = np.where(found, hand[:, 1:3], 0.0) / image_height
+        size = np.where(found, np.sqrt(np.maximum(hand[:, 3:4], 0.0)), 0.0) / image_height
+        velocity = theta[:, [3, 0]] / image_height
+        out = np.hstack([histogram, np.atleast_2d(direction), position, size, velocity])
+    if not np.all(np.isfinite(out)):
+        raise InvalidArgument("histogram", "and the other per-frame inputs must be finite")
+    return out[0] if single else out
+
+
+# Layout of the running sums (one flat vector, so a Drake system can hold it as discrete state).
+_FIELDS = (
+    ("frames", 1), ("found", 1), ("sum_xy", 2), ("sum_sq", 3), ("sum_s", 1), ("sum_s2", 1),
+    ("pairs", 1), ("sum_cross", 1), ("sum_from", 2), ("sum_to", 2), ("sum_step", 1),
+    ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 3),
+)
+_SLICES = {}
+_offset = 0
+for _name, _size in _FIELDS:
+    _SLICES[_name] = slice(_offset, _offset + _size)
+    _offset += _size
+TAKE_SUMS_SIZE = _offset
+
+
+@dataclass(frozen=True)
+class TakeSums:
+    """Running sums of one take (see the module doc); ``vector`` is their flat layout."""
+
+    vector: np.ndarray
+
+    @classmethod
+    def empty(cls) -> "TakeSums":
+        return cls(np.zeros(TAKE_SUMS_SIZE))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.vector[_SLICES[name]]
+
+    def add(self, hand_state: np.ndarray, direction: np.ndarray, angles: np.ndarray, pulses: np.ndarray,
+            image_height: int) -> "TakeSums":
+        """Adds T frames (rows; 1-D inputs are one frame) and returns the new sums.
+
+        Args:
+            hand_state: (T, 4) [found, x, y, area] (image frame, px).
+            direction: (T, 12) V1/MT direction distributions; angles: (T, 12) MST angle distributions
+                (:func:`angle_distribution` of the Eq. 4 histogram); pulses: (T, 25) SNN pulses.
+            image_height: pixels (lengths are divided by it).
+        """
+        hand = np.atleast_2d(np.asarray(hand_state, dtype=float))
+        direction, angles, pulses = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (direction, angles, pulses))
+        if not all(np.all(np.isfinite(a)) for a in (hand, direction, angles, pulses)):
+            raise InvalidArgument("hand_state", "and the other per-frame inputs must be finite")
+        v = self.vector.copy()
+        found = hand[:, 0] > 0.5
+        xy = hand[found, 1:3] / image_height
+        s = np.sqrt(np.maximum(hand[found, 3], 0.0)) / image_height
+        v[_SLICES["frames"]] += len(hand)
+        v[_SLICES["found"]] += found.sum()
+        v[_SLICES["sum_xy"]] += xy.sum(axis=0)
+        v[_SLICES["sum_sq"]] += [(xy[:, 0] ** 2).sum(), (xy[:, 1] ** 2).sum(), (xy[:, 0] * xy[:, 1]).sum()]
+        v[_SLICES["sum_s"]] += s.sum()
+        v[_SLICES["sum_s2"]] += (s ** 2).sum()
+        # Consecutive found frames (the first pairs with the last found frame of the previous call).
+        last = self["last"]
+        chain = np.vstack([last[None, :2], xy]) if last[2] > 0.5 else xy
+        if len(chain) >= 2:
+            a, b = chain[:-1], chain[1:]
+            v[_SLICES["pairs"]] += len(a)
+            v[_SLICES["sum_cross"]] += (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum()
+            v[_SLICES["sum_from"]] += a.sum(axis=0)
+            v[_SLICES["sum_to"]] += b.sum(axis=0)
+            v[_SLICES["sum_step"]] += np.hypot(*(b - a).T).sum()
+        if len(xy):
+            v[_SLICES["last"]] = [xy[-1, 0], xy[-1, 1], 1.0]
+        v[_SLICES["direction"]] += direction.sum(axis=0)
+        v[_SLICES["angles"]] += angles.sum(axis=0)
+        v[_SLICES["pulses"]] += pulses.sum(axis=0)
+        return TakeSums(v)
+
+    def features(self, preset: str) -> np.ndarray:
+        """The SOM input of the take so far (module doc), float64, never NaN."""
+        check_preset(preset)
+        frames = max(self["frames"][0], 1.0)
+        pulses = self["pulses"] / frames
+        if preset == "paper":
+            return pulses
+        return np.concatenate([pulses, _distribution(self["direction"]), _distribution(self["angles"]),
+                               self._path_descriptors()])
+
+    def _path_descriptors(self) -> np.ndarray:
+        n = self["found"][0]
+        if n < 2:
+            return np.zeros(5)
+        mean = self["sum_xy"] / n
+        sxx, syy, _ = self["sum_sq"] / n
+        var_x, var_y = max(sxx - mean[0] ** 2, 0.0), max(syy - mean[1] ** 2, 0.0)
+        tiny = 1e-12
+        elongation = np.clip(0.5 * np.log((var_x + tiny) / (var_y + tiny)), -_MAX_LOG_ELONGATION, _MAX_LOG_ELONGATION)
+        pairs = self["pairs"][0]
+        rotation = 0.0
+        if pairs > 0 and var_x + var_y > tiny:
+            # sum cross(a - m, b - m) = sum cross(a, b) - cross(m, sum b) - cross(sum a, m)
+            sum_a, sum_b = self["sum_from"], self["sum_to"]
+            centred = (self["sum_cross"][0] - (mean[0] * sum_b[1] - mean[1] * sum_b[0])
+                       - (sum_a[0] * mean[1] - sum_a[1] * mean[0]))
+            rotation = centred / (pairs * (var_x + var_y))
+        mean_s = self["sum_s"][0] / n
+        var_s = self["sum_s2"][0] / n - mean_s ** 2
+        # E[s^2] - E[s]^2 cancels to rounding noise (~1e-16 mean^2) for a constant size: call that zero.
+        var_s = var_s if var_s > 1e-12 * mean_s ** 2 else 0.0
+        if mean_s <= tiny:
+            return np.array([elongation, rotation, 0.0, 0.0, 0.0])
+        step = self["sum_step"][0] / pairs if pairs else 0.0
+        return np.array([elongation, rotation, np.sqrt(var_s) / mean_s, np.sqrt(var_x + var_y) / mean_s,
+                         step / mean_s])
+
+
+def _distribution(sums: np.ndarray) -> np.ndarray:
+    total = sums.sum()
+    return sums / total if total > 0 else np.zeros_like(sums)
+
+
+def take_features(preset: str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
+                  pulses: np.ndarray, image_height: int) -> np.ndarray:
+    """The SOM input of a whole take at once (same as adding its frames one by one to a TakeSums)."""
+    return TakeSums.empty().add(hand_state, direction, angle_distribution(histogram), pulses,
+                                image_height).features(preset)

@@ -1,0 +1,109 @@
+"""Per-frame and per-take features: hand-derived values for simple paths, streaming equals batch,
+independence of the image size."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gest_drake.core.features import (FRAME_FEATURES, TAKE_FEATURES, TakeSums, angle_distribution,
+                                      direction_distribution, frame_features, take_features)
+from gest_drake.errors import InvalidArgument
+
+
+def _circle(T=90, radius=20.0, omega=0.2, centre=(10.0, -5.0), area=150.0, ccw=True):
+    phase = omega * np.arange(T) * (1 if ccw else -1)
+    hand = np.zeros((T, 4))
+    hand[:, 0] = 1
+    hand[:, 1] = centre[0] + radius * np.cos(phase)
+    hand[:, 2] = centre[1] + radius * np.sin(phase)
+    hand[:, 3] = area
+    return hand
+
+
+def _zeros(T, n):
+    return np.zeros((T, n))
+
+
+def test_rotation_of_a_circle_is_its_signed_angular_step():
+    # cross(a - m, b - m) / (var x + var y) = r^2 sin(omega) / r^2 for a circle sampled over whole turns.
+    T = int(round(4 * 2 * np.pi / 0.2))
+    for ccw in (True, False):
+        hand = _circle(T=T, omega=2 * np.pi * 4 / T, ccw=ccw)
+        f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120)
+        elongation, rotation, size_var, extent, speed = f[-5:]
+        omega = 2 * np.pi * 4 / T
+        assert rotation == pytest.approx(np.sin(omega) * (1 if ccw else -1), rel=1e-9)
+        assert abs(elongation) < 1e-9 and size_var == pytest.approx(0.0, abs=1e-9)
+        # extent sqrt(var x + var y) = r; mean s = sqrt(area); both divided by the image height.
+        assert extent == pytest.approx(20.0 / np.sqrt(150.0), rel=1e-9)
+        assert speed == pytest.approx(2 * 20.0 * np.sin(omega / 2) / np.sqrt(150.0), rel=1e-9)
+
+
+def test_elongation_and_size_variation_by_hand():
+    T = 200
+    t = np.arange(T)
+    hand = np.zeros((T, 4))
+    hand[:, 0] = 1
+    hand[:, 1] = 30 * np.sin(0.1 * t)          # horizontal sweep, std 30 / sqrt 2
+    hand[:, 2] = 3 * np.sin(0.1 * t + 0.5)     # small vertical wobble, std 3 / sqrt 2
+    side = 10 + 2 * np.sign(np.sin(0.05 * t))  # hand size alternates 8 and 12 px
+    hand[:, 3] = side ** 2
+    f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120)
+    x, y = hand[:, 1], hand[:, 2]
+    assert f[-5] == pytest.approx(0.5 * np.log(x.var() / y.var()), rel=1e-6)
+    assert f[-3] == pytest.approx(side.std() / side.mean(), rel=1e-9)
+    assert f[-5] > 2.0 and abs(f[-4]) < 0.02   # long horizontal path, barely turning
+
+
+def test_streaming_equals_the_whole_take_and_misses_are_skipped():
+    rng = np.random.default_rng(0)
+    T = 60
+    hand = _circle(T=T)
+    hand[rng.random(T) < 0.3, 0] = 0           # the hand is lost on some frames
+    direction, histogram, pulses = rng.random((T, 12)), rng.random((T, 36)), rng.integers(0, 2, (T, 25))
+    whole = take_features("default", hand, direction, histogram, pulses, 120)
+    sums = TakeSums.empty()
+    for k in range(T):
+        sums = sums.add(hand[k], direction[k], angle_distribution(histogram[k]), pulses[k], 120)
+    np.testing.assert_allclose(sums.features("default"), whole, rtol=1e-12, atol=1e-14)
+    assert whole.shape == (TAKE_FEATURES["default"],)
+    np.testing.assert_allclose(take_features("paper", hand, direction, histogram, pulses, 120), pulses.mean(axis=0))
+
+
+def test_features_do_not_depend_on_the_image_size():
+    T = 50
+    hand = _circle(T=T)
+    double = hand.copy()
+    double[:, 1:3] *= 2
+    double[:, 3] *= 4
+    theta = np.tile([0.5, 0, 0, -1.0, 0, 0], (T, 1))
+    args = (_zeros(T, 12), _zeros(T, 36), _zeros(T, 25))
+    np.testing.assert_allclose(take_features("default", hand, *args, 120), take_features("default", double, *args, 240))
+    small = frame_features("default", _zeros(T, 36), _zeros(T, 12), hand, theta, 120)
+    large = frame_features("default", _zeros(T, 36), _zeros(T, 12), double, 2 * theta, 240)
+    np.testing.assert_allclose(small, large)
+    assert small.shape == (T, FRAME_FEATURES["default"])
+
+
+def test_not_found_and_empty_takes_give_zeros_not_nan():
+    T = 10
+    hand = np.zeros((T, 4))
+    f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), 120)
+    assert np.all(np.isfinite(f)) and not f.any()
+    assert not TakeSums.empty().features("default").any()
+    rows = frame_features("default", _zeros(T, 36), _zeros(T, 12), hand, _zeros(T, 6), 120)
+    assert not rows.any()
+
+
+def test_distributions_and_bad_input():
+    v1 = np.zeros((3, 12, 4))
+    v1[1, 2] = 0.5
+    v1[2, 2, :2] = 1.0
+    np.testing.assert_allclose(direction_distribution(v1), np.eye(12)[2] * 1.0)
+    np.testing.assert_allclose(angle_distribution(np.arange(36.0)), np.arange(12) * 3 + 36)
+    assert frame_features("paper", np.ones(36)).shape == (36,)
+    with pytest.raises(InvalidArgument, match="preset"):
+        frame_features("fancy", np.ones(36))
+    with pytest.raises(InvalidArgument, match="finite"):
+        frame_features("paper", np.full(36, np.nan))
