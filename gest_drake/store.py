@@ -136,3 +136,38 @@ def load_npz(path: os.PathLike | str) -> dict[str, np.ndarray]:
             return {name: archive[name] for name in archive.files}
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as error:
         raise GestDrakeError(f"{path} is truncated or corrupt ({error}); delete it and write it again") from None
+
+
+@contextlib.contextmanager
+def atomic_directory(final_dir: os.PathLike | str) -> Iterator[Path]:
+    """Yields a fresh temporary folder beside ``final_dir``; on success it replaces ``final_dir``.
+
+    A folder cannot be renamed over a non-empty one atomically, so an existing ``final_dir`` is first
+    renamed aside and removed only once the new folder is in place: at every moment ``final_dir`` is
+    either the old complete folder, absent for an instant, or the new complete one; never half-written.
+    On any exception the temporary folder is removed and ``final_dir`` is left as it was.
+    """
+    import shutil
+
+    final = Path(final_dir)
+    if final.exists() and not final.is_dir():
+        raise GestDrakeError(f"{final} exists and is not a folder")
+    if not final.parent.is_dir():
+        raise GestDrakeError(f"{final.parent} does not exist (cannot create {final.name} in it)")
+    temp = final.with_name(f".{final.name}{TEMP_MARKER}{os.getpid()}-{secrets.token_hex(4)}")
+    temp.mkdir()
+    try:
+        yield temp
+        for path in temp.rglob("*"):
+            if path.is_file():
+                _fsync_file(path)
+        old = None
+        if final.exists():
+            old = final.with_name(f".{final.name}.old{TEMP_MARKER}{os.getpid()}-{secrets.token_hex(4)}")
+            os.replace(final, old)
+        os.replace(temp, final)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(temp, ignore_errors=True)
+        raise

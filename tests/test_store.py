@@ -67,3 +67,21 @@ def test_load_npz_names_a_damaged_file(tmp_path, damage):
         path.unlink()
     with pytest.raises(GestDrakeError, match="truth.npz"):
         load_npz(path)
+
+
+def test_atomic_directory_replaces_a_folder_whole_or_not_at_all(tmp_path):
+    from gest_drake.store import atomic_directory
+
+    final = tmp_path / "model"
+    with atomic_directory(final) as temp:
+        (temp / "a.txt").write_text("one")
+    assert (final / "a.txt").read_text() == "one"
+    with pytest.raises(RuntimeError):
+        with atomic_directory(final) as temp:
+            (temp / "a.txt").write_text("two")
+            raise RuntimeError("crash in the middle")
+    assert (final / "a.txt").read_text() == "one" and sorted(p.name for p in tmp_path.iterdir()) == ["model"]
+    with atomic_directory(final) as temp:
+        (temp / "b.txt").write_text("three")
+    assert sorted(p.name for p in final.iterdir()) == ["b.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model"]
