@@ -18,6 +18,16 @@ from gest_drake.systems.video_source import VideoSource
 
 
 @dataclass
+class PerceptionSystems:
+    """The perception stages added to a builder (see :func:`add_perception`)."""
+
+    segmenter: HandSegmenter
+    flow: AffineFlow
+    neurons: TunedNeurons
+    history: MotionHistoryImage
+
+
+@dataclass
 class PerceptionDiagram:
     diagram: object
     source: VideoSource
@@ -25,6 +35,34 @@ class PerceptionDiagram:
     flow: AffineFlow
     neurons: TunedNeurons
     history: MotionHistoryImage
+
+
+PERCEPTION_OUTPUTS = (("segmenter", "hand_state"), ("segmenter", "hand_mask"), ("flow", "theta"),
+                      ("neurons", "v1_mt"), ("neurons", "mst"), ("history", "history"), ("history", "histogram"))
+
+
+def add_perception(builder: DiagramBuilder, image_port, width: int, height: int, fps: float,
+                   hand_config: HandConfig | None = None, colour: ColourModel | None = None,
+                   flow_config: FlowConfig | None = None, neuron_config: NeuronConfig | None = None,
+                   mhi_duration: int = 5, seed: int = 0) -> PerceptionSystems:
+    """Adds hand_segmenter -> affine_flow -> tuned_neurons -> motion_history to ``builder``, fed by
+    ``image_port`` (an ImageRgba8U output: a VideoSource, or a simulated camera) of ``width`` x
+    ``height`` frames at ``fps``."""
+    segmenter = builder.AddNamedSystem("hand_segmenter", HandSegmenter(width, height, fps, hand_config, colour, seed))
+    flow = builder.AddNamedSystem("affine_flow", AffineFlow(width, height, flow_config))
+    neurons = builder.AddNamedSystem("tuned_neurons", TunedNeurons(width, height, neuron_config))
+    shape = neurons.GetOutputPort("mst").Allocate().get_value().shape
+    history = builder.AddNamedSystem("motion_history", MotionHistoryImage(shape, fps, mhi_duration))
+    builder.Connect(image_port, segmenter.GetInputPort("image"))
+    builder.Connect(segmenter.GetOutputPort("segmented_frames"), flow.GetInputPort("segmented_frames"))
+    builder.Connect(flow.GetOutputPort("flow_field"), neurons.GetInputPort("flow_field"))
+    builder.Connect(neurons.GetOutputPort("mst"), history.GetInputPort("mst"))
+    return PerceptionSystems(segmenter, flow, neurons, history)
+
+
+def image_size_of(source: VideoSource) -> tuple[int, int]:
+    image = source.GetOutputPort("image").Allocate().get_value()
+    return image.width(), image.height()
 
 
 def build_perception_diagram(source: VideoSource, hand_config: HandConfig | None = None,
@@ -37,26 +75,72 @@ def build_perception_diagram(source: VideoSource, hand_config: HandConfig | None
     history, histogram (36).
     """
     builder = DiagramBuilder()
-    image = source.GetOutputPort("image").Allocate().get_value()
-    width, height = image.width(), image.height()
+    width, height = image_size_of(source)
     builder.AddNamedSystem("video_source", source)
-    segmenter = builder.AddNamedSystem("hand_segmenter", HandSegmenter(width, height, source.fps, hand_config,
-                                                                       colour, seed))
-    flow = builder.AddNamedSystem("affine_flow", AffineFlow(width, height, flow_config))
-    neurons = builder.AddNamedSystem("tuned_neurons", TunedNeurons(width, height, neuron_config))
-    shape = neurons.GetOutputPort("mst").Allocate().get_value().shape
-    history = builder.AddNamedSystem("motion_history", MotionHistoryImage(shape, source.fps, mhi_duration))
-    builder.Connect(source.GetOutputPort("image"), segmenter.GetInputPort("image"))
-    builder.Connect(segmenter.GetOutputPort("segmented_frames"), flow.GetInputPort("segmented_frames"))
-    builder.Connect(flow.GetOutputPort("flow_field"), neurons.GetInputPort("flow_field"))
-    builder.Connect(neurons.GetOutputPort("mst"), history.GetInputPort("mst"))
-    for system, port in [(source, "image"), (source, "frame_index"), (segmenter, "hand_state"),
-                         (segmenter, "hand_mask"), (flow, "theta"), (neurons, "v1_mt"), (neurons, "mst"),
-                         (history, "history"), (history, "histogram")]:
-        builder.ExportOutput(system.GetOutputPort(port), port)
+    stages = add_perception(builder, source.GetOutputPort("image"), width, height, source.fps, hand_config,
+                            colour, flow_config, neuron_config, mhi_duration, seed)
+    for port in ("image", "frame_index"):
+        builder.ExportOutput(source.GetOutputPort(port), port)
+    for stage, port in PERCEPTION_OUTPUTS:
+        builder.ExportOutput(getattr(stages, stage).GetOutputPort(port), port)
     diagram = builder.Build()
     diagram.set_name("perception")
-    return PerceptionDiagram(diagram, source, segmenter, flow, neurons, history)
+    return PerceptionDiagram(diagram, source, stages.segmenter, stages.flow, stages.neurons, stages.history)
+
+
+def record_frames(diagram, fps: float, count: int, readers: dict, progress: bool = False,
+                  desc: str = "observing") -> dict:
+    """Simulates ``diagram`` frame by frame and reads outputs once per frame, at frame_read_time.
+
+    Args:
+        diagram: a Diagram whose stages follow gest_drake.systems.timing.
+        fps, count: the frame rate and the number of frames to play.
+        readers: name -> function(context) returning that frame's value (an array).
+        progress: show a tqdm bar.
+
+    Returns:
+        name -> stacked array (count x ...).
+    """
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(0)
+    context = simulator.get_mutable_context()
+    values = {name: [] for name in readers}
+    frames = range(count)
+    if progress:
+        from tqdm import tqdm
+
+        frames = tqdm(frames, desc=desc, unit="frame")
+    for k in frames:
+        simulator.AdvanceTo(frame_read_time(k, fps))
+        for name, read in readers.items():
+            values[name].append(np.array(read(context), copy=True))
+    return {name: np.stack(value) if value else np.zeros((0,)) for name, value in values.items()}
+
+
+def perception_readers(diagram, keep_mst: bool = False) -> dict:
+    """Readers (for :func:`record_frames`) of the exported perception ports of ``diagram``."""
+    ports = {name: diagram.GetOutputPort(name) for name in ("hand_state", "theta", "histogram", "mst", "v1_mt")}
+    readers = {
+        "hand_state": lambda context: ports["hand_state"].Eval(context),
+        "theta": lambda context: ports["theta"].Eval(context),
+        "histogram": lambda context: ports["histogram"].Eval(context),
+        "direction": lambda context: direction_distribution(ports["v1_mt"].Eval(context)),
+    }
+    if keep_mst:
+        readers["mst"] = lambda context: ports["mst"].Eval(context)
+    return readers
+
+
+def observation_from_records(records: dict, fps: float, image_size: tuple[int, int]) -> dict:
+    """The observation dict (see :func:`run_perception`) from recorded perception ports."""
+    hand = records["hand_state"].reshape(-1, 4)
+    result = dict(found=hand[:, 0] > 0.5, centroid=hand[:, 1:3], area=hand[:, 3],
+                  theta=records["theta"].reshape(-1, 6), histogram=records["histogram"].reshape(-1, 36),
+                  direction=records["direction"].reshape(-1, 12), fps=np.float64(fps),
+                  image_size=np.array(image_size))
+    if "mst" in records:
+        result["mst"] = records["mst"]
+    return result
 
 
 def run_perception(perception: PerceptionDiagram, keep_mst: bool = False, progress: bool = False) -> dict:
@@ -67,33 +151,10 @@ def run_perception(perception: PerceptionDiagram, keep_mst: bool = False, progre
     gest_drake.core.features.direction_distribution), and with ``keep_mst`` the MST population
     (T x 3 x 12 x N); plus fps and image_size [width, height].
     """
-    diagram = perception.diagram
-    simulator = Simulator(diagram)
-    simulator.set_target_realtime_rate(0)
-    context = simulator.get_mutable_context()
-    fps, count = perception.source.fps, perception.source.num_frames
-    ports = {name: diagram.GetOutputPort(name) for name in ("hand_state", "theta", "histogram", "mst", "v1_mt")}
-    hand, theta, hist, mst = np.zeros((count, 4)), np.zeros((count, 6)), np.zeros((count, 36)), []
-    direction = np.zeros((count, 12))
-    frames = range(count)
-    if progress:
-        from tqdm import tqdm
-
-        frames = tqdm(frames, desc="observing", unit="frame")
-    for k in frames:
-        simulator.AdvanceTo(frame_read_time(k, fps))
-        hand[k] = ports["hand_state"].Eval(context)
-        theta[k] = ports["theta"].Eval(context)
-        hist[k] = ports["histogram"].Eval(context)
-        direction[k] = direction_distribution(ports["v1_mt"].Eval(context))
-        if keep_mst:
-            mst.append(ports["mst"].Eval(context).copy())
-    image = perception.source.GetOutputPort("image").Allocate().get_value()
-    result = dict(found=hand[:, 0] > 0.5, centroid=hand[:, 1:3], area=hand[:, 3], theta=theta, histogram=hist,
-                  direction=direction, fps=np.float64(fps), image_size=np.array([image.width(), image.height()]))
-    if keep_mst:
-        result["mst"] = np.stack(mst)
-    return result
+    source = perception.source
+    records = record_frames(perception.diagram, source.fps, source.num_frames,
+                            perception_readers(perception.diagram, keep_mst), progress)
+    return observation_from_records(records, source.fps, image_size_of(source))
 
 
 def observe_frame(perception: PerceptionDiagram, frame: int) -> dict:
