@@ -124,3 +124,29 @@ def test_bad_input():
         for o in obs:
             assert isinstance(o, HandObservation) and not o.found and o.area == 0
             assert np.all(np.isfinite(o.centroid)) and o.mask.shape == shape[:2]
+
+
+def test_guided_filter_reference_cases():
+    """He et al.'s guided filter: a flat guide gives the box mean of the source (a = 0); a guide equal to
+    the source returns it unchanged as eps -> 0 (a = 1, b = 0)."""
+    import cv2
+
+    from gest_drake.core.hand import _guided_filter
+
+    rng = np.random.default_rng(0)
+    source = rng.random((20, 24)).astype(np.float32)
+    flat = np.full((20, 24), 128, np.uint8)
+    box = cv2.blur(source, (5, 5), borderType=cv2.BORDER_REFLECT)
+    np.testing.assert_allclose(_guided_filter(flat, source, 2, 1e-3), cv2.blur(box, (5, 5), borderType=cv2.BORDER_REFLECT),
+                               atol=1e-5)
+    guide = (rng.random((20, 24)) * 255).astype(np.uint8)
+    np.testing.assert_allclose(_guided_filter(guide, guide.astype(np.float32) / 255, 2, 1e-8), guide / 255.0, atol=1e-3)
+
+
+def test_config_errors_name_the_argument():
+    from gest_drake.errors import InvalidArgument
+
+    with pytest.raises(InvalidArgument, match="^batch"):
+        HandTracker(HandConfig(batch=120))
+    with pytest.raises(InvalidArgument, match="^evaluations"):
+        HandTracker(HandConfig(evaluations=310))

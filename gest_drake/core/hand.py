@@ -15,23 +15,31 @@ Per frame (numpy/OpenCV only, no pydrake):
    ``f = C_target - eta * C_other``, with ``C_target`` the sum of ``w`` and ``C_other`` the number of
    non-target pixels (``1 - p``) inside the template. Elitist crossover, adaptive mutation, delete least
    fitness (Table 1). The population is warm-started from the previous frame's; part of it is re-seeded
-   on the blobs of moving target-colour pixels (``cv2.connectedComponentsWithStats``) so the hand is
-   re-acquired when it re-enters the view.
-4. Output. The hand mask is the target-colour pixels inside the best template, cleaned by a
-   morphological open and close; the centroid is the mask's centroid in the image frame (x right, y up,
+   on the blobs of moving target-colour pixels (``cv2.connectedComponentsWithStats`` at half resolution)
+   so the hand is re-acquired when it re-enters the view.
+4. Output. Inside the best template (grown by ``mask_margin``), the colour probability is refined by a
+   guided filter (He et al. 2013) whose guide is the grey image: JPEG/MJPEG video keeps luminance at full
+   resolution but halves the chroma (4:2:0), so the hue, hence ``p``, is smeared over the hand's
+   silhouette; the filter re-draws ``p``'s edge along the luminance edge, and the hand mask is the refined
+   probability above ``mask_threshold``, its largest connected part (and parts at least
+   ``min_part_fraction`` of it). The centroid is the mask's centroid in the image frame (x right, y up,
    origin at the image centre, ``gest_drake.core.camera``).
-
+5. Found. A mask counts only with colour and motion evidence: at least ``min_area_frac`` of the image
+   and, inside it, a mean motion energy of ``acquire_motion`` to start a track and ``keep_motion`` to keep
+   one; a still scene therefore loses the track within about ``log(keep_motion) / log(motion_decay)``
+   frames (18 at the defaults).
 Chromosome (10 genes, Table 1): ``[u, v, r_0, ..., r_7]``: the template's centre in pixel column/row
 coordinates and 8 radii (pixels) of a star-shaped polygon at angles ``k * 45`` degrees
 (counterclockwise on screen from the +x axis); the radius between two genes is interpolated linearly in
-angle. A template is evaluated by polar quadrature: the weight maps are sampled at ``n_rays`` directions
-x ``n_radii`` radii around each candidate's centre, and a cumulative sum along each ray gives the pixel
-counts inside radius ``R(theta)``. The whole batch of candidates is evaluated at once.
+angle. A template is evaluated by polar quadrature: the weight map is sampled at ``n_rays`` directions
+x ``n_radii`` radii around each candidate's centre, each sample weighted by its area element times the
+fraction of its radial cell inside ``R(theta)``. The whole batch of candidates is evaluated at once.
 
 Steady-state schedule: each GA step makes ``batch`` offspring and replaces the ``batch`` least fit
 members of the population (delete least fitness, as the paper's one-at-a-time replacement but
-vectorised); ``steps * batch = evaluations`` (5 x 60) = 300 new evaluations per frame (Table 1). The carried-over
-population is re-scored on the new frame first (not counted in the 300).
+vectorised); ``steps * batch = evaluations`` (5 x 60) = 300 new evaluations per frame (Table 1). The
+carried-over population is re-scored on the new frame first (not counted in the 300). The random
+numbers of a frame's 5 steps are drawn at once.
 
 State lives in :class:`TrackerState` (explicit, immutable use), so a Drake LeafSystem can keep it in its
 context; :meth:`HandTracker.step` is pure and draws its randomness from
@@ -46,6 +54,7 @@ import cv2
 import numpy as np
 
 from gest_drake.core.camera import pixel_to_image
+from gest_drake.errors import InvalidArgument
 
 N_RADII_GENES = 8
 CHROMOSOME_LENGTH = 2 + N_RADII_GENES
@@ -72,7 +81,7 @@ class HandConfig:
     min_radius_frac: float = 0.01  # smallest radius gene, fraction of the image height
     max_radius_frac: float = 0.14  # largest radius gene, fraction of the image height
     n_rays: int = 16  # quadrature directions for the template evaluation
-    n_radii: int = 12  # quadrature samples along each ray
+    n_radii: int = 8  # quadrature samples along each ray (cells of r_max / 8: 2 px at 160 x 120)
     # --- adaptive mutation (seed 001 sec. 2.1: variance changes with the fitness in the population) ---
     sigma_centre_frac: float = 0.03  # mutation step of the centre at the worst fitness, fraction of H
     sigma_radius_frac: float = 0.015  # mutation step of a radius at the worst fitness, fraction of H
@@ -86,13 +95,15 @@ class HandConfig:
     gate_frac: float = 0.15  # largest jump of the track per frame, fraction of H
     reseed_fraction: float = 0.2  # share of the population re-seeded on moving blobs each frame
     # --- found / not found (ours) ---
-    min_area_frac: float = 0.0015  # smallest hand mask, fraction of the image (29 px at 160 x 120)
+    min_area_frac: float = 0.001  # smallest hand mask, fraction of the image (19 px at 160 x 120)
     acquire_motion: float = 0.25  # mean motion energy inside the mask needed to start a track
     keep_motion: float = 0.02  # mean motion energy needed to keep a track
-    # --- output mask ---
-    mask_threshold: float = 0.5  # colour probability for a pixel of the final mask
-    mask_margin: int = 2  # the best template is dilated by this many pixels before it cuts the colour mask
-    morph_kernel: int = 3  # open/close kernel size (pixels)
+    # --- output mask (ours) ---
+    mask_margin: int = 2  # pixels added to the best template's radii before it cuts the colour mask
+    guide_radius: int = 2  # guided filter window (2 r + 1 pixels): spans the 4:2:0 chroma smear
+    guide_eps: float = 1e-3  # guided filter regulariser, grey in [0, 1]: edges below ~0.03 (8 levels) blur
+    mask_threshold: float = 0.4  # refined colour probability of a mask pixel (below 0.5: border pixels mix)
+    min_part_fraction: float = 0.25  # mask parts smaller than this fraction of the largest are dropped
 
 
 def _circular_hue_distance(h: np.ndarray, centre: float) -> np.ndarray:
@@ -115,7 +126,7 @@ class ColourModel:
     def __init__(self, table: np.ndarray, name: str = "custom"):
         table = np.asarray(table, dtype=np.float32)
         if table.shape != (HUE_BINS, SAT_BINS, VAL_BINS):
-            raise ValueError(f"table must be {(HUE_BINS, SAT_BINS, VAL_BINS)}, not {table.shape}")
+            raise InvalidArgument("table", f"must be {(HUE_BINS, SAT_BINS, VAL_BINS)}, not {table.shape}")
         self.table = np.clip(table, 0.0, 1.0)
         # A 3-D table must be wrapped as a 3-D Mat: a bare (45, 32, 32) array reads as 45 x 32 x 32 channels.
         self._table255 = cv2.Mat(np.ascontiguousarray(self.table * 255.0, dtype=np.float32), wrap_channels=False)
@@ -166,9 +177,10 @@ class ColourModel:
         if frames.ndim == 3:
             frames, masks = frames[None], masks[None]
         if frames.shape[:3] != masks.shape or frames.shape[-1] != 3:
-            raise ValueError("frames must be N x H x W x 3 and masks N x H x W")
+            raise InvalidArgument("frames", f"must be N x H x W x 3 with masks N x H x W, not {frames.shape} "
+                                  f"and {masks.shape}")
         if not masks.any():
-            raise ValueError("calibration masks contain no target pixels")
+            raise InvalidArgument("masks", "contain no target pixels")
         hsv = np.concatenate([cv2.cvtColor(np.ascontiguousarray(f, dtype=np.uint8), cv2.COLOR_RGB2HSV)
                               .reshape(-1, 3) for f in frames])
         idx = _bin_index(hsv)
@@ -184,11 +196,14 @@ class ColourModel:
         p[fg < 1e-7] = 0.0
         return cls(p, "calibrated")
 
+    def backproject_hsv(self, hsv: np.ndarray) -> np.ndarray:
+        """Target probability of an OpenCV HSV image (H x W x 3 uint8) as H x W uint8, 255 = 1."""
+        # calcBackProject writes the input's depth (uint8): the table is scaled to 0-255.
+        return cv2.calcBackProject([hsv], [0, 1, 2], self._table255, [0, 180, 0, 256, 0, 256], 1.0)
+
     def probability_hsv(self, hsv: np.ndarray) -> np.ndarray:
-        """Target probability (H x W float32) of an OpenCV HSV image (H x W x 3 uint8)."""
-        # calcBackProject writes the input's depth (uint8): table scaled to 0-255, result back to [0, 1].
-        out = cv2.calcBackProject([hsv], [0, 1, 2], self._table255, [0, 180, 0, 256, 0, 256], 1.0)
-        return out.astype(np.float32) * np.float32(1.0 / 255.0)
+        """Target probability (H x W float32 in [0, 1]) of an OpenCV HSV image (H x W x 3 uint8)."""
+        return self.backproject_hsv(hsv).astype(np.float32) * np.float32(1.0 / 255.0)
 
     def probability(self, frame_rgb: np.ndarray) -> np.ndarray:
         """Target probability (H x W float32 in [0, 1]) of an RGB frame (H x W x 3 uint8)."""
@@ -207,14 +222,18 @@ def _bin_index(hsv: np.ndarray) -> np.ndarray:
 
 
 def check_frame(frame_rgb) -> np.ndarray:
-    """Validates an RGB frame: H x W x 3 (or 4, alpha dropped) uint8, at least 8 x 8. Raises ValueError."""
+    """Validates an RGB frame: H x W x 3 (or 4, alpha dropped) uint8, at least 8 x 8.
+
+    Raises:
+        InvalidArgument: otherwise.
+    """
     frame = np.asarray(frame_rgb)
     if frame.ndim != 3 or frame.shape[2] not in (3, 4):
-        raise ValueError(f"frame must be H x W x 3 RGB, not shape {frame.shape}")
+        raise InvalidArgument("frame_rgb", f"must be H x W x 3 RGB, not shape {frame.shape}")
     if frame.dtype != np.uint8:
-        raise ValueError(f"frame must be uint8, not {frame.dtype}")
+        raise InvalidArgument("frame_rgb", f"must be uint8, not {frame.dtype}")
     if frame.shape[0] < 8 or frame.shape[1] < 8:
-        raise ValueError(f"frame must be at least 8 x 8 pixels, not {frame.shape[1]} x {frame.shape[0]}")
+        raise InvalidArgument("frame_rgb", f"must be at least 8 x 8 pixels, not {frame.shape[1]} x {frame.shape[0]}")
     return np.ascontiguousarray(frame[..., :3])
 
 
@@ -263,6 +282,38 @@ class TrackerState:
     best: np.ndarray = field(default_factory=lambda: np.zeros(CHROMOSOME_LENGTH))
 
 
+def _interpolation(n_angles: int) -> np.ndarray:
+    """(8, n_angles) matrix taking the 8 radius genes to the radii at ``n_angles`` equally spaced angles
+    (linear interpolation in angle between neighbouring genes)."""
+    pos = np.arange(n_angles) * N_RADII_GENES / n_angles
+    lo = np.floor(pos).astype(int) % N_RADII_GENES
+    t = pos - np.floor(pos)
+    m = np.zeros((N_RADII_GENES, n_angles))
+    m[lo, np.arange(n_angles)] += 1 - t
+    m[(lo + 1) % N_RADII_GENES, np.arange(n_angles)] += t
+    return m
+
+
+@dataclass(frozen=True)
+class _Geometry:
+    """Per image size constants of the tracker (built once per size)."""
+
+    r_min: float
+    r_max: float
+    pad: int
+    offsets: np.ndarray  # (rays, radii) flat offsets of the quadrature samples in the padded map
+    cell_start: np.ndarray  # (radii,) inner radius of each sample's radial cell, in cell widths
+    cell_inv: np.float32  # 1 / radial cell width
+    area: np.ndarray  # (radii,) area element of a sample (cell width x arc length at its radius)
+    lower: np.ndarray  # (10,) smallest gene values
+    upper: np.ndarray  # (10,) largest gene values
+    span: np.ndarray  # (10,) mutation step of each gene at the worst fitness
+    stride: np.ndarray  # (2,) flat index step of a column and a row in the padded map
+
+
+_OUTLINE_VERTICES = 32  # vertices of the polygon that rasterises a template (4 per radius gene)
+
+
 class HandTracker:
     """SSGA-1 hand tracker (seed 001, sec. 2.1) with motion preference; see the module docstring.
 
@@ -270,25 +321,34 @@ class HandTracker:
         config: parameters (:class:`HandConfig`).
         colour: target colour model; skin by default (``ColourModel.glove()`` for the paper's glove).
         seed: seed of all randomness.
+
+    Raises:
+        InvalidArgument: if the configuration is inconsistent.
     """
 
     def __init__(self, config: HandConfig | None = None, colour: ColourModel | None = None, seed: int = 0):
         self.config = config or HandConfig()
-        if self.config.chromosome_length != CHROMOSOME_LENGTH:
-            raise ValueError(f"chromosome_length must be {CHROMOSOME_LENGTH} (centre + 8 radii)")
-        if self.config.evaluations % self.config.batch:
-            raise ValueError("evaluations must be a multiple of batch")
+        c = self.config
+        if c.chromosome_length != CHROMOSOME_LENGTH:
+            raise InvalidArgument("chromosome_length", f"must be {CHROMOSOME_LENGTH} (centre + 8 radii), "
+                                  f"not {c.chromosome_length}")
+        if not 0 < c.batch < c.population:
+            raise InvalidArgument("batch", f"must be between 1 and population - 1 ({c.population - 1}), not {c.batch}")
+        if c.evaluations % c.batch:
+            raise InvalidArgument("evaluations", f"must be a multiple of batch ({c.batch}), not {c.evaluations}")
+        if c.guide_radius < 1 or c.guide_eps <= 0:
+            raise InvalidArgument("guide_radius", "must be at least 1 with guide_eps > 0")
         self.colour = colour or ColourModel.skin()
         self.seed = int(seed)
-        c = self.config
         angles = np.arange(c.n_rays) * 2 * np.pi / c.n_rays
         # Ray directions in pixel coordinates (row axis points down, so y-up angles flip the row sign).
-        self._cos = np.cos(angles)
-        self._sin = -np.sin(angles)
-        gene_pos = angles / (2 * np.pi / N_RADII_GENES)
-        lo = np.floor(gene_pos).astype(int) % N_RADII_GENES
-        self._ray_lo, self._ray_hi = lo, (lo + 1) % N_RADII_GENES
-        self._ray_t = gene_pos - np.floor(gene_pos)
+        self._cos, self._sin = np.cos(angles), -np.sin(angles)
+        self._ray_interp = _interpolation(c.n_rays)
+        outline = np.arange(_OUTLINE_VERTICES) * 2 * np.pi / _OUTLINE_VERTICES
+        self._outline_interp = _interpolation(_OUTLINE_VERTICES)
+        self._outline_dir = np.stack([np.cos(outline), -np.sin(outline)], axis=1)
+        self._motion_kernel = np.ones((c.motion_dilate, c.motion_dilate), np.uint8) if c.motion_dilate > 1 else None
+        self._geometries: dict[tuple[int, int], _Geometry] = {}
 
     # ----- state -----
     def initial_state(self) -> TrackerState:
@@ -297,190 +357,235 @@ class HandTracker:
         return TrackerState(np.zeros((c.population, CHROMOSOME_LENGTH)), np.full(c.population, -np.inf))
 
     # ----- template geometry -----
-    def _ray_radii(self, genes: np.ndarray) -> np.ndarray:
-        r = genes[:, 2:]
-        return r[:, self._ray_lo] * (1 - self._ray_t) + r[:, self._ray_hi] * self._ray_t
+    def _geometry(self, height: int, width: int) -> _Geometry:
+        geo = self._geometries.get((height, width))
+        if geo is None:
+            c = self.config
+            r_min, r_max = c.min_radius_frac * height, c.max_radius_frac * height
+            step = r_max / c.n_radii
+            pad = int(np.ceil(r_max)) + 2
+            padded_width = width + 2 * pad
+            centres = (np.arange(c.n_radii) + 0.5) * step
+            offsets = (np.rint(centres[None, :] * self._sin[:, None]).astype(np.intp) * padded_width
+                       + np.rint(centres[None, :] * self._cos[:, None]).astype(np.intp))
+            lower = np.array([0.0, 0.0] + [r_min] * N_RADII_GENES)
+            upper = np.array([width - 1.0, height - 1.0] + [r_max] * N_RADII_GENES)
+            span = np.array([c.sigma_centre_frac * height] * 2 + [c.sigma_radius_frac * height] * N_RADII_GENES)
+            geo = _Geometry(r_min, r_max, pad, offsets, np.arange(c.n_radii, dtype=np.float32),
+                            np.float32(1.0 / step), (centres * step * (2 * np.pi / c.n_rays)).astype(np.float32),
+                            lower, upper, span,
+                            np.array([1, padded_width], np.intp))
+            self._geometries[(height, width)] = geo
+        return geo
 
-    def _fitness(self, genes: np.ndarray, fmap: np.ndarray, offsets: np.ndarray, area: np.ndarray,
-                 pad: int) -> np.ndarray:
+    def _fitness(self, genes: np.ndarray, fmap_flat: np.ndarray, geo: _Geometry) -> np.ndarray:
         """Eq. 1 fitness of each template (N x 10) by polar quadrature on the padded per-pixel map
         ``fmap = w - eta * (1 - p)`` (so the sum inside is C_target - eta * C_other).
 
-        Samples sit at fixed integer offsets (rays x radii) from the rounded centre; a sample counts when
-        its radius is below the template's radius along its ray, weighted by its area element.
+        Samples sit at fixed integer offsets (rays x radii) from the rounded centre; a sample counts with
+        its area element times the fraction of its radial cell inside the template's radius on its ray.
         """
-        width = fmap.shape[1]
-        centre = (np.rint(genes[:, 1]).astype(np.intp) + pad) * width + np.rint(genes[:, 0]).astype(np.intp) + pad
-        samples = fmap.ravel()[centre[:, None, None] + offsets]  # (N, rays, radii)
-        inside = self._radii_samples < self._ray_radii(genes)[:, :, None]
-        return np.where(inside, samples, np.float32(0.0)).sum(axis=1) @ area
+        centre = np.rint(genes[:, :2]).astype(np.intp) @ geo.stride + geo.pad * (geo.stride[1] + 1)
+        samples = fmap_flat[centre[:, None, None] + geo.offsets]  # (N, rays, radii) float32
+        radius = (genes[:, 2:] @ self._ray_interp).astype(np.float32) * geo.cell_inv  # (N, rays), in cells
+        weight = radius[:, :, None] - geo.cell_start  # cell_start in cells too
+        np.maximum(weight, 0.0, out=weight)  # ufuncs with out: np.clip's wrapper costs more than the work
+        np.minimum(weight, 1.0, out=weight)
+        weight *= samples
+        return weight.sum(axis=1) @ geo.area
 
-    def _rasterise(self, genes: np.ndarray, height: int, width: int) -> np.ndarray:
-        """The template (10,) as an H x W bool mask."""
-        u0, v0 = genes[0], genes[1]
-        rmax = float(genes[2:].max()) + 1.0
-        c0, c1 = int(max(0, np.floor(u0 - rmax))), int(min(width, np.ceil(u0 + rmax) + 1))
-        r0, r1 = int(max(0, np.floor(v0 - rmax))), int(min(height, np.ceil(v0 + rmax) + 1))
-        mask = np.zeros((height, width), bool)
-        if c0 >= c1 or r0 >= r1:
-            return mask
-        vv, uu = np.mgrid[r0:r1, c0:c1]
-        dx, dy = uu - u0, v0 - vv
-        ang = np.arctan2(dy, dx) % (2 * np.pi)
-        pos = ang / (2 * np.pi / N_RADII_GENES)
-        lo = np.floor(pos).astype(int) % N_RADII_GENES
-        t = pos - np.floor(pos)
-        r = genes[2:]
-        radius = r[lo] * (1 - t) + r[(lo + 1) % N_RADII_GENES] * t
-        mask[r0:r1, c0:c1] = np.hypot(dx, dy) < radius
-        return mask
+    def _outline(self, genes: np.ndarray, margin: float) -> np.ndarray:
+        """(32, 2) column/row vertices of the template (10,) with ``margin`` pixels added to its radii."""
+        radius = genes[2:] @ self._outline_interp + margin
+        return genes[:2] + radius[:, None] * self._outline_dir
+
+    def _rasterise(self, genes: np.ndarray, height: int, width: int, margin: float = 0.0) -> np.ndarray:
+        """The template (10,) as an H x W bool mask (its radii grown by ``margin`` pixels)."""
+        mask = np.zeros((height, width), np.uint8)
+        cv2.fillPoly(mask, [np.rint(self._outline(genes, margin) * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
+        return mask.view(bool)
 
     # ----- one frame -----
     def step(self, frame_rgb: np.ndarray, state: TrackerState) -> tuple[HandObservation, TrackerState]:
         """Processes one frame; returns its observation and the next state (``state`` is not modified).
 
         Raises:
-            ValueError: if the frame is not H x W x 3 uint8 or its size differs from the previous frame's.
+            InvalidArgument: if the frame is not H x W x 3 uint8 or its size differs from the previous
+                frame's.
         """
         c = self.config
         frame = check_frame(frame_rgb)
         height, width = frame.shape[:2]
         if state.previous_grey is not None and state.previous_grey.shape != (height, width):
-            raise ValueError(f"frame size {width} x {height} differs from the previous frame's "
-                             f"{state.previous_grey.shape[1]} x {state.previous_grey.shape[0]}")
+            raise InvalidArgument("frame_rgb", f"size {width} x {height} differs from the previous frame's "
+                                  f"{state.previous_grey.shape[1]} x {state.previous_grey.shape[0]}")
+        geo = self._geometry(height, width)
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(state.frame_index)]))
 
         # 1. colour
         hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
-        prob = self.colour.probability_hsv(hsv)
+        prob8 = self.colour.backproject_hsv(hsv)
+        prob = prob8.astype(np.float32)
+        prob *= np.float32(1.0 / 255.0)
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
 
         # 2. motion energy
         if state.previous_grey is None:
             energy = np.zeros((height, width), np.float32)
         else:
-            moving = (cv2.absdiff(grey, state.previous_grey) > c.motion_threshold).astype(np.uint8)
-            if c.motion_dilate > 1:
-                moving = cv2.dilate(moving, np.ones((c.motion_dilate, c.motion_dilate), np.uint8))
-            energy = np.maximum(state.motion_energy * np.float32(c.motion_decay), moving.astype(np.float32))
-        weight = prob * (np.float32(c.still_weight) + np.float32(1 - c.still_weight) * energy)
+            moving = cv2.threshold(cv2.absdiff(grey, state.previous_grey), c.motion_threshold, 1, cv2.THRESH_BINARY)[1]
+            if self._motion_kernel is not None:
+                moving = cv2.dilate(moving, self._motion_kernel)
+            energy = np.maximum(state.motion_energy * np.float32(c.motion_decay), moving, dtype=np.float32)
+        # fmap = w - eta (1 - p), w = p (still + (1 - still) E) [x prior]
+        fmap = energy * np.float32(1 - c.still_weight)
+        fmap += np.float32(c.still_weight)
+        fmap *= prob
         tracking = state.last is not None and state.last.found
-        if tracking:
-            sigma = c.track_sigma_frac * height
-            u_prev, v_prev = state.best[0], state.best[1]
-            gu = np.exp(-0.5 * ((np.arange(width) - u_prev) / sigma) ** 2).astype(np.float32)
-            gv = np.exp(-0.5 * ((np.arange(height) - v_prev) / sigma) ** 2).astype(np.float32)
-            weight = weight * (gv[:, None] * gu[None, :])
-
-        r_min, r_max = c.min_radius_frac * height, c.max_radius_frac * height
-        r_step = r_max / c.n_radii
-        pad = int(np.ceil(r_max)) + 2
+        if tracking:  # Gaussian prior around the previous estimate, applied separably
+            inv = -0.5 / (c.track_sigma_frac * height) ** 2
+            fmap *= np.exp(inv * (np.arange(height, dtype=np.float32) - np.float32(state.best[1])) ** 2)[:, None]
+            fmap *= np.exp(inv * (np.arange(width, dtype=np.float32) - np.float32(state.best[0])) ** 2)[None, :]
+        fmap += np.float32(c.eta) * prob
+        fmap -= np.float32(c.eta)
         # outside the image: neither target nor other
-        fmap = cv2.copyMakeBorder(weight - np.float32(c.eta) * (1.0 - prob), pad, pad, pad, pad,
-                                  cv2.BORDER_CONSTANT, value=0.0)
-        radii = (np.arange(c.n_radii) + 0.5) * r_step
-        self._radii_samples = radii
-        offsets = (np.rint(radii[None, :] * self._sin[:, None]).astype(np.intp) * fmap.shape[1]
-                   + np.rint(radii[None, :] * self._cos[:, None]).astype(np.intp))
-        area = radii * r_step * (2 * np.pi / c.n_rays)
-        args = (fmap, offsets, area, pad)
+        fmap_flat = cv2.copyMakeBorder(fmap, geo.pad, geo.pad, geo.pad, geo.pad, cv2.BORDER_CONSTANT,
+                                       value=0.0).ravel()
 
         # 3. SSGA-1 population: warm start, re-seed on moving blobs (and at random before any frame)
         pop = state.population.copy()
-        n_seed = int(round(c.reseed_fraction * c.population))
-        seeds = self._blob_seeds(prob, energy, rng, r_min, r_max)
         if state.previous_grey is None:
-            pop = self._random_templates(c.population, width, height, r_min, r_max, rng)
-        if len(seeds):
+            pop = self._random_templates(c.population, width, height, geo, rng)
+        seeds = self._blob_seeds(prob8, energy, geo)
+        n_seed = int(round(c.reseed_fraction * c.population))
+        if len(seeds) and n_seed:
             pick = seeds[rng.integers(0, len(seeds), n_seed)]
             pick[:, :2] += rng.normal(0, 1.0, (n_seed, 2))
-            order = np.argsort(state.fitness)  # replace the least fit members of the previous frame
-            pop[order[:n_seed]] = pick
-        pop = self._clip(pop, width, height, r_min, r_max)
-        fit = self._fitness(pop, *args)
+            pop[np.argsort(state.fitness)[:n_seed]] = pick  # replace the least fit members of the previous frame
+        _clip_genes(pop, geo)
+        fit = self._fitness(pop, fmap_flat, geo)
 
-        span = np.array([c.sigma_centre_frac * height] * 2 + [c.sigma_radius_frac * height] * N_RADII_GENES)
-        for _ in range(c.evaluations // c.batch):
+        steps, batch = c.evaluations // c.batch, c.batch
+        parents = rng.integers(0, c.population, (steps, batch))
+        # elitist crossover (sec. 2.1): with the crossover rate, each gene comes from the best or the parent
+        cross = (rng.random((steps, batch, 1)) < c.crossover_rate) & (rng.random((steps, batch, CHROMOSOME_LENGTH)) < 0.5)
+        noise = rng.standard_normal((steps, batch, CHROMOSOME_LENGTH))
+        if c.mutation_rate < 1.0:  # Table 1's rate 1.0 mutates every gene: no draw needed
+            noise *= rng.random((steps, batch, CHROMOSOME_LENGTH)) < c.mutation_rate
+        noise *= geo.span
+        keep_scale = 1.0 - c.sigma_min_factor
+        for s in range(steps):
             best = pop[np.argmax(fit)]
-            parent_idx = rng.integers(0, c.population, c.batch)
-            parents = pop[parent_idx]
-            # elitist crossover (sec. 2.1): with the crossover rate, each gene comes from the best or the parent
-            cross = (rng.random(c.batch) < c.crossover_rate)[:, None] & (rng.random((c.batch, CHROMOSOME_LENGTH)) < 0.5)
-            children = np.where(cross, best[None, :], parents)
+            parent = parents[s]
+            children = np.where(cross[s], best, pop[parent])
             # adaptive mutation: step shrinks as the parent's fitness approaches the population's best
             f_lo, f_hi = fit.min(), fit.max()
-            rel = (f_hi - fit[parent_idx]) / (f_hi - f_lo + 1e-9)
-            scale = c.sigma_min_factor + (1 - c.sigma_min_factor) * rel
-            mutate = rng.random((c.batch, CHROMOSOME_LENGTH)) < c.mutation_rate
-            children = children + mutate * rng.standard_normal((c.batch, CHROMOSOME_LENGTH)) * scale[:, None] * span
-            children = self._clip(children, width, height, r_min, r_max)
-            child_fit = self._fitness(children, *args)
+            scale = c.sigma_min_factor + keep_scale * (f_hi - fit[parent]) / (f_hi - f_lo + 1e-9)
+            children += noise[s] * scale[:, None]
+            _clip_genes(children, geo)
             # delete least fitness: the batch replaces the `batch` least fit members
-            worst = np.argpartition(fit, c.batch)[: c.batch]
+            worst = np.argpartition(fit, batch)[:batch]
             pop[worst] = children
-            fit[worst] = child_fit
+            fit[worst] = self._fitness(children, fmap_flat, geo)
         best = pop[np.argmax(fit)].copy()
 
         # 4. observation
-        template = self._rasterise(best, height, width)
-        if c.mask_margin > 0:  # the colour draws the hand's outline; the template only has to contain it
-            k = 2 * c.mask_margin + 1
-            template = cv2.dilate(template.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))).astype(bool)
-        mask = template & (prob >= c.mask_threshold)
-        if c.morph_kernel > 1:
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (c.morph_kernel, c.morph_kernel))
-            m8 = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, kernel)
-            m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, kernel)
-            mask = m8.astype(bool) & template
+        mask, rows, cols = self._hand_mask(best, prob, grey)
         area = int(mask.sum())
         found = area >= c.min_area_frac * height * width
         if found:
-            motion = float(energy[mask].mean())
+            motion = float(energy[rows, cols][mask].mean())
             jump = np.hypot(best[0] - state.best[0], best[1] - state.best[1])
             if tracking and jump <= c.gate_frac * height:
                 found = motion >= c.keep_motion
             else:
                 found = motion >= c.acquire_motion
         if found:
-            rows, cols = np.nonzero(mask)
-            centroid = pixel_to_image(cols.mean(), rows.mean(), width, height)
-            obs = HandObservation(True, np.asarray(centroid, float), area, mask)
+            m = cv2.moments(mask.view(np.uint8), binaryImage=True)
+            centroid = pixel_to_image(cols.start + m["m10"] / m["m00"], rows.start + m["m01"] / m["m00"], width, height)
+            full = np.zeros((height, width), bool)
+            full[rows, cols] = mask
+            obs = HandObservation(True, np.asarray(centroid, float), area, full)
         else:
             obs = HandObservation.not_found(height, width)
         new_state = TrackerState(pop, fit, grey, energy, obs, int(state.frame_index) + 1,
                                  best if found else state.best)
         return obs, new_state
 
-    # ----- helpers -----
-    def _clip(self, genes, width, height, r_min, r_max):
-        out = genes.copy()
-        out[:, 0] = np.clip(out[:, 0], 0, width - 1)
-        out[:, 1] = np.clip(out[:, 1], 0, height - 1)
-        out[:, 2:] = np.clip(out[:, 2:], r_min, r_max)
-        return out
+    # ----- output mask -----
+    def _hand_mask(self, genes: np.ndarray, prob: np.ndarray, grey: np.ndarray) -> tuple[np.ndarray, slice, slice]:
+        """The hand pixels inside the template ``genes``: (mask, rows, cols), the mask being the
+        window ``[rows, cols]`` of the image around the template."""
+        c = self.config
+        height, width = grey.shape
+        outline = self._outline(genes, c.mask_margin)
+        border = c.guide_radius + 1  # the guided filter's window sees real pixels at the template's edge
+        c0, r0 = np.maximum(np.floor(outline.min(axis=0)).astype(int) - border, 0)
+        c1, r1 = np.minimum(np.ceil(outline.max(axis=0)).astype(int) + border + 1, (width, height))
+        rows, cols = slice(int(r0), int(max(r1, r0 + 1))), slice(int(c0), int(max(c1, c0 + 1)))
+        template = np.zeros((rows.stop - rows.start, cols.stop - cols.start), np.uint8)
+        cv2.fillPoly(template, [np.rint((outline - (c0, r0)) * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
+        refined = _guided_filter(grey[rows, cols], prob[rows, cols], c.guide_radius, c.guide_eps)
+        selected = (refined >= c.mask_threshold).view(np.uint8) & template
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(selected, connectivity=8)
+        if n <= 1:
+            return np.zeros(template.shape, bool), rows, cols
+        areas = stats[1:, cv2.CC_STAT_AREA]
+        keep = np.concatenate([[False], areas >= c.min_part_fraction * areas.max()])
+        return keep[labels], rows, cols
 
-    def _random_templates(self, n, width, height, r_min, r_max, rng):
+    # ----- helpers -----
+    def _random_templates(self, n, width, height, geo: _Geometry, rng) -> np.ndarray:
         genes = np.empty((n, CHROMOSOME_LENGTH))
         genes[:, 0] = rng.uniform(0, width - 1, n)
         genes[:, 1] = rng.uniform(0, height - 1, n)
-        genes[:, 2:] = rng.uniform(r_min, 0.5 * (r_min + r_max), (n, 1)) * rng.uniform(0.8, 1.2, (n, N_RADII_GENES))
+        genes[:, 2:] = (rng.uniform(geo.r_min, 0.5 * (geo.r_min + geo.r_max), (n, 1))
+                        * rng.uniform(0.8, 1.2, (n, N_RADII_GENES)))
         return genes
 
-    def _blob_seeds(self, prob, energy, rng, r_min, r_max) -> np.ndarray:
-        """Templates on the blobs of moving target-colour pixels (one per blob, circles of the blob's area)."""
+    def _blob_seeds(self, prob8: np.ndarray, energy: np.ndarray, geo: _Geometry) -> np.ndarray:
+        """Templates on the blobs of moving target-colour pixels (one per blob, circles of the blob's area),
+        found at half resolution (every other row and column) where the image is large enough."""
         c = self.config
-        moving = ((prob >= c.mask_threshold) & (energy >= 0.5)).astype(np.uint8)
-        n, _, stats, centroids = cv2.connectedComponentsWithStats(moving, connectivity=8)
+        height, width = prob8.shape
+        sub = 2 if min(height, width) >= 32 else 1
+        moving = (prob8[::sub, ::sub] >= 128) & (energy[::sub, ::sub] >= 0.5)
+        n, _, stats, centroids = cv2.connectedComponentsWithStats(moving.view(np.uint8), connectivity=8)
         if n <= 1:
             return np.zeros((0, CHROMOSOME_LENGTH))
-        height, width = prob.shape
-        areas = stats[1:, cv2.CC_STAT_AREA].astype(float)
+        areas = stats[1:, cv2.CC_STAT_AREA] * float(sub * sub)
         keep = areas >= 0.25 * c.min_area_frac * height * width
         if not keep.any():
             return np.zeros((0, CHROMOSOME_LENGTH))
-        cen, areas = centroids[1:][keep], areas[keep]
-        radius = np.clip(np.sqrt(areas / np.pi), r_min, r_max)
-        return np.column_stack([cen, np.repeat(radius[:, None], N_RADII_GENES, axis=1)])
+        radius = np.clip(np.sqrt(areas[keep] / np.pi), geo.r_min, geo.r_max)
+        return np.column_stack([centroids[1:][keep] * sub, np.repeat(radius[:, None], N_RADII_GENES, axis=1)])
+
+
+def _clip_genes(genes: np.ndarray, geo: _Geometry) -> None:
+    """Clips genes (N x 10) in place to the image and the radius range."""
+    np.maximum(genes, geo.lower, out=genes)
+    np.minimum(genes, geo.upper, out=genes)
+
+
+def _guided_filter(guide: np.ndarray, source: np.ndarray, radius: int, eps: float) -> np.ndarray:
+    """Grey-guided filter of ``source`` (He, Sun and Tang, "Guided image filtering", TPAMI 2013, Alg. 1):
+    locally ``q = a I + b``, so the output's edges follow the guide's. ``guide`` uint8, ``source`` float32."""
+    guide = guide.astype(np.float32)
+    guide *= np.float32(1.0 / 255.0)
+    size = (2 * radius + 1, 2 * radius + 1)
+
+    def box(x):
+        return cv2.boxFilter(x, cv2.CV_32F, size, borderType=cv2.BORDER_REFLECT)
+
+    mean_i, mean_p = box(guide), box(source)
+    a = box(guide * source)
+    a -= mean_i * mean_p
+    a /= box(guide * guide) - mean_i * mean_i + np.float32(eps)
+    b = mean_p - a * mean_i
+    out = box(a)
+    out *= guide
+    out += box(b)
+    return out
 
 
 def segment_video(frames, config: HandConfig | None = None, seed: int = 0,
