@@ -214,3 +214,14 @@ def take_features(preset: str, hand_state: np.ndarray, direction: np.ndarray, hi
     """The SOM input of a whole take at once (same as adding its frames one by one to a TakeSums)."""
     return TakeSums.empty().add(hand_state, direction, angle_distribution(histogram), pulses,
                                 image_height).features(preset)
+
+
+def take_feature_weights(preset: str) -> np.ndarray | None:
+    """Weights of the SOM's standardised features: each group (pulse sums, direction distribution, MST
+    angle distribution, path descriptors) gets the same total weight, 1 / sqrt(group size) per feature,
+    so the 25 pulse sums do not outvote the 5 path descriptors. None (all equal) for the paper preset."""
+    check_preset(preset)
+    if preset == "paper":
+        return None
+    groups = (N_PULSES, N_DIRECTIONS, N_DIRECTIONS, 5)
+    return np.concatenate([np.full(n, 1.0 / np.sqrt(n)) for n in groups])
