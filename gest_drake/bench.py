@@ -156,11 +156,54 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
     return rows
 
 
+def _smooth_reachable_path(chain, frames: int) -> np.ndarray:
+    """A smooth joint trajectory inside the limits (a rotating-like sweep) for planning benchmarks."""
+    t = np.arange(frames) / 30.0
+    q = np.column_stack([0.6 + 0.35 * np.sin(2.2 * t), 0.3 + 0.25 * np.cos(2.2 * t), 0.1 * np.sin(1.1 * t),
+                         1.2 + 0.3 * np.sin(2.2 * t + 0.5), 0.2 * np.sin(1.7 * t), 0.1 * np.cos(1.3 * t)])
+    return np.clip(q, chain.position_lower, chain.position_upper)
+
+
+def bench_planning(frames=(30, 90)) -> list[BenchRow]:
+    """SSGA-2 at the paper's settings (population 200, 1000 T evaluations) on a reachable path, and the
+    numpy batch forward kinematics against the MultibodyPlant's own on the same configurations."""
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.core.ssga import ssga2
+    from gest_drake.robot.kinematics import load_arm_chain, plant_forward_kinematics
+
+    chain = load_arm_chain()
+
+    def fk(q):
+        return forward_kinematics(chain, q)
+
+    rows = []
+    for T in frames:
+        targets = fk(_smooth_reachable_path(chain, T))
+        result = {}
+
+        def plan():
+            result["r"] = ssga2(targets, fk, chain.position_lower, chain.position_upper, seed=0)
+
+        seconds = _best_of(plan, 3)
+        rows.append(BenchRow("planning", f"SSGA-2 T={T}, paper settings ({result['r'].n_evaluations} evaluations)",
+                             seconds, "s"))
+        rows.append(BenchRow("planning", f"SSGA-2 T={T} final f_p (unseeded)", 100 * result["r"].f_p, "cm"))
+    q = chain.random_configurations(2000, np.random.default_rng(0))
+    batch = _best_of(lambda: fk(q), 5)
+    plant = _best_of(lambda: plant_forward_kinematics(q), 1)
+    rows.append(BenchRow("planning", "batch FK, 2000 configurations (numpy)", 1e6 * batch / len(q), "us/config"))
+    rows.append(BenchRow("planning", "plant FK, same configurations (MultibodyPlant)", 1e6 * plant / len(q),
+                         "us/config"))
+    rows.append(BenchRow("planning", "plant FK / batch FK", plant / batch, "x"))
+    return rows
+
+
 # Every suite is called with the CLI's --jobs; only the dataset suite runs in parallel, the others
 # measure one core on purpose (per-frame costs).
 SUITES = {
     "render": lambda jobs=None: bench_render(),
     "perception": lambda jobs=None: bench_perception(),
+    "planning": lambda jobs=None: bench_planning(),
     "dataset": lambda jobs=None: bench_dataset(jobs=jobs),
 }
 

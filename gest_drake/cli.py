@@ -33,7 +33,7 @@ are being built. After Nope et al.,
 clustering and imitative behavior generation for partner robots"."""
 
 EPILOG = """\
-coming next: train, imitate, evaluate, demo.
+coming next: evaluate, demo.
 Run 'gest-drake COMMAND --help' for a command's options. Set GEST_DRAKE_DEBUG=1 to get a traceback
 instead of a one-line error."""
 
@@ -103,12 +103,15 @@ def _add_bench(subparsers) -> None:
         description="Wall-clock benchmarks (best of three where repeated). Suites: render (ms per frame of "
                     "the simulated camera at 160x120 and 320x240), perception (ms per frame of each "
                     "perception stage and of the whole perception diagram at 160x120 and 320x240, beside "
-                    "OpenCV's DIS and Farneback dense flow on the same frames) and dataset (writing the "
+                    "OpenCV's DIS and Farneback dense flow on the same frames), planning (SSGA-2 wall time at the "
+                    "paper's settings for T = 30 and 90, batch forward kinematics against the MultibodyPlant's) "
+                    "and dataset (writing the "
                     "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores). "
                     "Figures go to the README's benchmark table.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("suites", nargs="*", metavar="SUITE", default=["render", "perception", "dataset"],
-                        help="which suites to run: render, perception, dataset")
+    parser.add_argument("suites", nargs="*", metavar="SUITE",
+                        default=["render", "perception", "planning", "dataset"],
+                        help="which suites to run: render, perception, planning, dataset")
     parser.add_argument("--jobs", type=int, metavar="N", default=None,
                         help="parallel jobs for the dataset suite (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
@@ -175,6 +178,105 @@ def _run_observe(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# train
+
+
+def _add_train(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "train", help="train the visuo-motor map (GRNN) and the gesture classifier (SNN + SOM) on a dataset",
+        description="Observes the training takes of DATASET through the perception diagram and fits: the "
+                    "GRNN visuo-motor map (per-frame features -> the demonstrator's 6 joint angles), the "
+                    "5x5 SNN's Hebbian weights and the SOM gesture classifier. Writes MODEL_DIR atomically "
+                    "(manifest.json, grnn.npz, snn.npz, som.npz). Presets: 'paper' (Eq. 4 histogram, GRNN "
+                    "sigma 1, SOM on the SNN pulse sums, as in the papers) and 'default' (adds the V1/MT "
+                    "direction distribution, hand position, size and velocity to the GRNN with sigma by "
+                    "grouped cross-validation, and motion and path descriptors to the SOM).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("dataset", metavar="DATASET", help="a dataset folder (gest-drake dataset)")
+    parser.add_argument("--out", required=True, metavar="MODEL_DIR", help="model folder to write")
+    parser.add_argument("--preset", choices=["paper", "default"], default="default", help="feature preset")
+    parser.add_argument("--jobs", type=int, default=1, metavar="N",
+                        help="videos observed in parallel (does not change the result)")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the trackers and the SOM")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
+    parser.set_defaults(run=_run_train, parser=parser)
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    from gest_drake.training import train_model
+
+    if args.jobs < 1:
+        raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
+    model, _ = train_model(args.dataset, args.out, preset=args.preset, jobs=args.jobs, seed=args.seed,
+                           progress=not args.quiet)
+    if not args.quiet:
+        info = model.info
+        print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes, {info['frames']} frames, "
+              f"GRNN sigma {info['grnn_sigma']:g}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------------
+# imitate
+
+
+def _add_imitate(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "imitate", help="watch a video, recognise the gesture and make the arm imitate it",
+        description="Runs the imitation diagram on VIDEO: perception -> GRNN -> the imitator arm, with the "
+                    "SNN + SOM classifier beside it. Mode 'visuomotor' (seed 000): the arm takes the GRNN's "
+                    "joint angles frame by frame. Mode 'trajectory' (seed 001): SSGA-2 plans the arm's "
+                    "trajectory for the retargeted hand path, seeded from the knowledge database of the "
+                    "model (MODEL_DIR/knowledge.sqlite, improved trial after trial), from Drake inverse "
+                    "kinematics and from the GRNN. --html records the arm's motion beside the observed hand "
+                    "path as one self-contained HTML file (Meshcat).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("video", metavar="VIDEO", help="a colour video file")
+    parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
+    parser.add_argument("--mode", choices=["visuomotor", "trajectory"], default="visuomotor", help="imitation mode")
+    parser.add_argument("--html", metavar="FILE.html", help="write the Meshcat recording here")
+    parser.add_argument("--meshcat", action="store_true",
+                        help="show the arm live in Meshcat (prints its URL; waits for Enter before exiting)")
+    parser.add_argument("--no-knowledge", action="store_true",
+                        help="trajectory mode: neither read nor update the knowledge database")
+    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the tracker and of SSGA-2")
+    parser.set_defaults(run=_run_imitate, parser=parser)
+
+
+def _run_imitate(args: argparse.Namespace) -> int:
+    import json
+
+    from gest_drake.imitation import imitate, new_meshcat
+    from gest_drake.knowledge import KnowledgeBase
+    from gest_drake.model import GestureModel
+
+    model = GestureModel.load(args.model)
+    meshcat = None
+    if args.meshcat:
+        meshcat = new_meshcat()
+        print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+    knowledge = None
+    if args.mode == "trajectory" and not args.no_knowledge:
+        knowledge = KnowledgeBase(model.knowledge_path)
+    try:
+        result = imitate(args.video, model, mode=args.mode, html=args.html, meshcat=meshcat, knowledge=knowledge,
+                         seed=args.seed, progress=not args.json)
+    finally:
+        if knowledge is not None:
+            knowledge.close()
+    if args.json:
+        print(json.dumps(result.to_json()))
+    else:
+        print(f"{args.video}: {result.frames} frames, gesture {result.gesture_name}"
+              f"{'' if result.gesture is None else f' ({result.gesture})'}, SOM node {result.som_node}, "
+              f"mode {result.mode}" + (f"; wrote {result.html}" if result.html else ""))
+    if args.meshcat and sys.stdin.isatty():
+        input("Meshcat is serving the arm; press Enter to exit. ")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------------
 # figure
 
 
@@ -221,7 +323,7 @@ def _run_figure(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------------------------------
 
-_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_bench, _add_observe, _add_figure)
+_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_train, _add_imitate, _add_observe, _add_figure, _add_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -177,3 +177,97 @@ def observe_frame(perception: PerceptionDiagram, frame: int) -> dict:
     value = {name: diagram.GetOutputPort(name).Eval(context) for name in ("hand_mask", "v1_mt", "mst", "hand_state")}
     value["image"] = diagram.GetOutputPort("image").Eval(context).data[:, :, :3].copy()
     return value
+
+
+@dataclass
+class ImitationDiagram:
+    """The imitation diagram (see :func:`build_imitation_diagram`)."""
+
+    diagram: object
+    fps: float
+    num_frames: int
+    image_size: tuple[int, int]
+    perception: PerceptionSystems | None
+    visuomotor: object | None
+    classifier: object | None
+    arm: object
+
+
+def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor", trajectory=None,
+                            X_WB=None, seed: int = 0) -> ImitationDiagram:
+    """Perception -> GRNN visuo-motor map -> imitator arm (-> Meshcat), with the gesture classifier beside.
+
+    Args:
+        source: a :class:`VideoSource`, or a gest_drake.demonstrator.take.TakeSpec: the simulated
+            demonstrator's camera then replaces the video file in the same diagram.
+        model: a trained gest_drake.model.GestureModel.
+        meshcat: a pydrake Meshcat to draw the arm in, or None.
+        mode: "visuomotor": the arm follows the GRNN's joint angles frame by frame (seed 000);
+            "trajectory": the arm plays ``trajectory`` (T x 6, e.g. the SSGA-2 plan, seed 001) frame by
+            frame, one configuration per video frame, while perception and the classifier run beside it.
+        trajectory: T x 6 joint angles for mode "trajectory".
+        X_WB: the arm's base pose (default: at the demonstrator's shoulder).
+        seed: seed of the SSGA-1 tracker.
+
+    Exported output ports: the perception ports (hand_state, hand_mask, theta, v1_mt, mst, history,
+    histogram), grnn_joint_angles (6), joint_angles (6, what the arm shows), pulses (25),
+    take_features, gesture (3).
+    """
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from gest_drake.systems.arm import add_arm, joint_limits
+    from gest_drake.systems.recognition import GestureClassifier, VisuomotorMap
+
+    if mode not in ("visuomotor", "trajectory"):
+        from gest_drake.errors import InvalidArgument
+
+        raise InvalidArgument("mode", f"must be 'visuomotor' or 'trajectory', not {mode!r}")
+    builder = DiagramBuilder()
+    if isinstance(source, VideoSource):
+        builder.AddNamedSystem("video_source", source)
+        image_port = source.GetOutputPort("image")
+        (width, height), fps, count = image_size_of(source), source.fps, source.num_frames
+    else:  # a simulated demonstrator (a TakeSpec): its camera replaces the video file
+        from gest_drake.demonstrator.scene import build_demonstrator_diagram
+
+        demonstrator = builder.AddNamedSystem("demonstrator", build_demonstrator_diagram(source).diagram)
+        image_port = demonstrator.GetOutputPort("color_image")
+        (width, height), fps, count = (source.width, source.height), source.fps, source.num_frames
+    stages = add_perception(builder, image_port, width, height, fps, seed=seed)
+    neuron_shape = stages.neurons.GetOutputPort("mst").Allocate().get_value().shape
+    # Limits come from the arm model itself (a bare plant, not yet in the diagram).
+    from gest_drake.robot.kinematics import build_arm_plant
+
+    lower, upper = joint_limits(build_arm_plant(X_WB)[0])
+    visuomotor = builder.AddNamedSystem("visuomotor_map", VisuomotorMap(model.grnn, model.preset, height, neuron_shape,
+                                                                         lower, upper))
+    builder.Connect(stages.history.GetOutputPort("histogram"), visuomotor.GetInputPort("histogram"))
+    builder.Connect(stages.neurons.GetOutputPort("v1_mt"), visuomotor.GetInputPort("v1_mt"))
+    builder.Connect(stages.flow.GetOutputPort("theta"), visuomotor.GetInputPort("theta"))
+    builder.Connect(stages.segmenter.GetOutputPort("hand_state"), visuomotor.GetInputPort("hand_state"))
+    classifier = builder.AddNamedSystem("gesture_classifier",
+                                        GestureClassifier(model.recogniser, (width, height), neuron_shape, fps))
+    builder.Connect(stages.segmenter.GetOutputPort("hand_state"), classifier.GetInputPort("hand_state"))
+    builder.Connect(stages.neurons.GetOutputPort("v1_mt"), classifier.GetInputPort("v1_mt"))
+    builder.Connect(stages.history.GetOutputPort("histogram"), classifier.GetInputPort("histogram"))
+    if mode == "visuomotor":
+        joints_port = visuomotor.GetOutputPort("joint_angles")
+    else:
+        q = np.asarray(trajectory, dtype=float)
+        times = np.arange(len(q)) / fps
+        # Zero-order hold: configuration k from t_k (one per video frame, as SSGA-2 plans them).
+        hold = PiecewisePolynomial.ZeroOrderHold(np.append(times, times[-1] + 1.0 / fps),
+                                                  np.vstack([q, q[-1:]]).T)
+        player = builder.AddNamedSystem("trajectory_player", TrajectorySource(hold))
+        joints_port = player.get_output_port()
+    arm = add_arm(builder, joints_port, X_WB, meshcat, fps)
+    for stage, port in PERCEPTION_OUTPUTS:
+        builder.ExportOutput(getattr(stages, stage).GetOutputPort(port), port)
+    builder.ExportOutput(visuomotor.GetOutputPort("joint_angles"), "grnn_joint_angles")
+    builder.ExportOutput(joints_port, "joint_angles")
+    for port in ("pulses", "take_features", "gesture"):
+        builder.ExportOutput(classifier.GetOutputPort(port), port)
+    diagram = builder.Build()
+    diagram.set_name(f"imitation_{mode}")
+    return ImitationDiagram(diagram, fps, count, (width, height), stages, visuomotor, classifier, arm)

@@ -2,8 +2,9 @@
 
 An observation is the dict :func:`gest_drake.diagrams.run_perception` returns (per frame: found,
 centroid, area, theta, histogram, direction; plus fps and image_size). Parallel runs use worker
-processes started with "spawn" and give exactly the serial result: each take's tracker seed is its
-own (``seed`` and the take's index in the call), never the worker's.
+processes started with "spawn" and give exactly the serial result: every video is observed with the
+same tracker seed, so a take's observation does not depend on the other videos, their order or the
+number of jobs.
 """
 
 from __future__ import annotations
@@ -50,8 +51,8 @@ def observe_videos(paths: Sequence[os.PathLike | str], seed: int = 0, jobs: int 
                    desc: str = "observing") -> list[dict]:
     """Observes several videos, in parallel over ``jobs`` processes; results in the order of ``paths``.
 
-    Video i is observed with tracker seed ``seed + i``, whatever the number of jobs, so the result does
-    not depend on ``jobs``.
+    Every video is observed with tracker seed ``seed``, so the result does not depend on ``jobs`` or on
+    which other videos are in the call.
     """
     from tqdm import tqdm
 
@@ -63,13 +64,13 @@ def observe_videos(paths: Sequence[os.PathLike | str], seed: int = 0, jobs: int 
     try:
         if jobs == 1 or len(paths) <= 1:
             for i, path in enumerate(paths):
-                results[i] = _observe_job(path, seed + i)
+                results[i] = _observe_job(path, seed)
                 bar.update()
         else:
             context = multiprocessing.get_context("spawn")  # pydrake is not fork-safe once threads run
             with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(paths)), mp_context=context,
                                                         initializer=_ignore_interrupts) as executor:
-                futures = {executor.submit(_observe_job, path, seed + i): i for i, path in enumerate(paths)}
+                futures = {executor.submit(_observe_job, path, seed): i for i, path in enumerate(paths)}
                 try:
                     for future in concurrent.futures.as_completed(futures):
                         results[futures[future]] = future.result()

@@ -21,6 +21,11 @@ def _circle(T=90, radius=20.0, omega=0.2, centre=(10.0, -5.0), area=150.0, ccw=T
     return hand
 
 
+# Where the five path descriptors sit in the default preset's take features (after 25 + 12 + 12).
+PATH = slice(49, 54)
+RHYTHM = slice(54, 61)
+
+
 def _zeros(T, n):
     return np.zeros((T, n))
 
@@ -30,8 +35,8 @@ def test_rotation_of_a_circle_is_its_signed_angular_step():
     T = int(round(4 * 2 * np.pi / 0.2))
     for ccw in (True, False):
         hand = _circle(T=T, omega=2 * np.pi * 4 / T, ccw=ccw)
-        f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120)
-        elongation, rotation, size_var, extent, speed = f[-5:]
+        f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=30.0)
+        elongation, rotation, size_var, extent, speed = f[PATH]
         omega = 2 * np.pi * 4 / T
         assert rotation == pytest.approx(np.sin(omega) * (1 if ccw else -1), rel=1e-9)
         assert abs(elongation) < 1e-9 and size_var == pytest.approx(0.0, abs=1e-9)
@@ -49,11 +54,12 @@ def test_elongation_and_size_variation_by_hand():
     hand[:, 2] = 3 * np.sin(0.1 * t + 0.5)     # small vertical wobble, std 3 / sqrt 2
     side = 10 + 2 * np.sign(np.sin(0.05 * t))  # hand size alternates 8 and 12 px
     hand[:, 3] = side ** 2
-    f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120)
+    f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=30.0)
     x, y = hand[:, 1], hand[:, 2]
-    assert f[-5] == pytest.approx(0.5 * np.log(x.var() / y.var()), rel=1e-6)
-    assert f[-3] == pytest.approx(side.std() / side.mean(), rel=1e-9)
-    assert f[-5] > 2.0 and abs(f[-4]) < 0.02   # long horizontal path, barely turning
+    path = f[PATH]
+    assert path[0] == pytest.approx(0.5 * np.log(x.var() / y.var()), rel=1e-6)
+    assert path[2] == pytest.approx(side.std() / side.mean(), rel=1e-9)
+    assert path[0] > 2.0 and abs(path[1]) < 0.02   # long horizontal path, barely turning
 
 
 def test_streaming_equals_the_whole_take_and_misses_are_skipped():
@@ -62,13 +68,13 @@ def test_streaming_equals_the_whole_take_and_misses_are_skipped():
     hand = _circle(T=T)
     hand[rng.random(T) < 0.3, 0] = 0           # the hand is lost on some frames
     direction, histogram, pulses = rng.random((T, 12)), rng.random((T, 36)), rng.integers(0, 2, (T, 25))
-    whole = take_features("default", hand, direction, histogram, pulses, 120)
+    whole = take_features("default", hand, direction, histogram, pulses, 120, 30.0)
     sums = TakeSums.empty()
     for k in range(T):
-        sums = sums.add(hand[k], direction[k], angle_distribution(histogram[k]), pulses[k], 120)
+        sums = sums.add(hand[k], direction[k], angle_distribution(histogram[k]), pulses[k], 120, 30.0)
     np.testing.assert_allclose(sums.features("default"), whole, rtol=1e-12, atol=1e-14)
     assert whole.shape == (TAKE_FEATURES["default"],)
-    np.testing.assert_allclose(take_features("paper", hand, direction, histogram, pulses, 120), pulses.mean(axis=0))
+    np.testing.assert_allclose(take_features("paper", hand, direction, histogram, pulses, 120, 30.0), pulses.mean(axis=0))
 
 
 def test_features_do_not_depend_on_the_image_size():
@@ -79,7 +85,8 @@ def test_features_do_not_depend_on_the_image_size():
     double[:, 3] *= 4
     theta = np.tile([0.5, 0, 0, -1.0, 0, 0], (T, 1))
     args = (_zeros(T, 12), _zeros(T, 36), _zeros(T, 25))
-    np.testing.assert_allclose(take_features("default", hand, *args, 120), take_features("default", double, *args, 240))
+    np.testing.assert_allclose(take_features("default", hand, *args, 120, 30.0),
+                               take_features("default", double, *args, 240, 30.0))
     small = frame_features("default", _zeros(T, 36), _zeros(T, 12), hand, theta, 120)
     large = frame_features("default", _zeros(T, 36), _zeros(T, 12), double, 2 * theta, 240)
     np.testing.assert_allclose(small, large)
@@ -89,7 +96,7 @@ def test_features_do_not_depend_on_the_image_size():
 def test_not_found_and_empty_takes_give_zeros_not_nan():
     T = 10
     hand = np.zeros((T, 4))
-    f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), 120)
+    f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), 120, 30.0)
     assert np.all(np.isfinite(f)) and not f.any()
     assert not TakeSums.empty().features("default").any()
     rows = frame_features("default", _zeros(T, 36), _zeros(T, 12), hand, _zeros(T, 6), 120)
@@ -107,3 +114,26 @@ def test_distributions_and_bad_input():
         frame_features("fancy", np.ones(36))
     with pytest.raises(InvalidArgument, match="finite"):
         frame_features("paper", np.full(36, np.nan))
+
+
+def test_rhythm_of_a_periodic_and_of_a_two_tone_motion():
+    """A 1 Hz circle puts (nearly) all its power within 0.2 Hz of 1 Hz and in the band holding 1 Hz; a
+    path mixing 0.4 Hz and 2.3 Hz splits its power between two far bands."""
+    from gest_drake.core.features import SPECTRUM_HZ, N_BANDS
+
+    T, fps = 120, 30.0
+    t = np.arange(T) / fps
+    hand = np.zeros((T, 4))
+    hand[:, 0], hand[:, 3] = 1, 150.0
+    hand[:, 1], hand[:, 2] = 20 * np.cos(2 * np.pi * t), 20 * np.sin(2 * np.pi * t)
+    rhythm = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), 120, fps)[RHYTHM]
+    bands, share = rhythm[:N_BANDS], rhythm[N_BANDS]
+    assert share > 0.85 and bands.sum() == pytest.approx(1.0)  # 4 s of signal: 0.25 Hz resolution, some leakage
+    band_of = np.searchsorted(np.linspace(0, len(SPECTRUM_HZ), N_BANDS + 1).astype(int)[1:],
+                              np.argmin(np.abs(SPECTRUM_HZ - 1.0)), side="right")
+    assert np.argmax(bands) == band_of
+    mixed = hand.copy()
+    mixed[:, 1] = 20 * np.sin(2 * np.pi * 0.4 * t)
+    mixed[:, 2] = 20 * np.sin(2 * np.pi * 2.3 * t)
+    rhythm = take_features("default", mixed, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), 120, fps)[RHYTHM]
+    assert rhythm[N_BANDS] < 0.7 and np.sort(rhythm[:N_BANDS])[-2] > 0.25

@@ -19,7 +19,11 @@ Per take (SOM input, seed 001 section 2.2):
   pattern-angle distribution (12) and five path descriptors: elongation log(std x / std y), rotation
   (the mean signed angular step of the hand about the path's centre, radians per frame, positive
   counterclockwise), size variation std(s) / mean(s) and path extent sqrt(var x + var y) / mean(s) with
-  s = sqrt(area), and the mean speed |dG| / mean(s) per frame. 54 features.
+  s = sqrt(area), and the mean speed |dG| / mean(s) per frame; and the rhythm of the motion: the power
+  spectrum of the centred hand path and size (x, y, s) at 0.2-3.0 Hz, summed in 6 bands and divided
+  by the total, and the share of the power within 0.2 Hz of the strongest frequency (7). The four
+  gestures are periodic with one rhythm; random motion spreads its power, so the rhythm features
+  keep it away from every gesture's nodes (the "unidentified" column). 61 features.
 
 The per-take features are computed from running sums (:class:`TakeSums`), so a Drake system can keep
 them as a fixed-size state vector and classify a take while it plays; a whole take at once gives the
@@ -39,7 +43,13 @@ N_HISTOGRAM = 36
 N_DIRECTIONS = 12
 N_PULSES = 25
 FRAME_FEATURES = {"paper": N_HISTOGRAM, "default": N_HISTOGRAM + N_DIRECTIONS + 5}
-TAKE_FEATURES = {"paper": N_PULSES, "default": N_PULSES + 2 * N_DIRECTIONS + 5}
+# The rhythm: frequencies (Hz) of the running Fourier sums, and the bands the spectrum is summed in.
+SPECTRUM_HZ = np.round(np.arange(0.2, 3.0001, 0.1), 10)
+N_BANDS = 6
+_BAND_STARTS = np.linspace(0, len(SPECTRUM_HZ), N_BANDS + 1).astype(int)[:-1]
+_PEAK_HALF_WIDTH = 2  # bins on each side of the strongest frequency (0.1 Hz apart)
+N_RHYTHM = N_BANDS + 1
+TAKE_FEATURES = {"paper": N_PULSES, "default": N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM}
 # Elongation is clipped so a take whose hand moves along one axis only stays finite.
 _MAX_LOG_ELONGATION = 3.0
 
@@ -103,6 +113,8 @@ _FIELDS = (
     ("frames", 1), ("found", 1), ("sum_xy", 2), ("sum_sq", 3), ("sum_s", 1), ("sum_s2", 1),
     ("pairs", 1), ("sum_cross", 1), ("sum_from", 2), ("sum_to", 2), ("sum_step", 1),
     ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 3),
+    # Running Fourier sums over found frames: sum of (x, y, s) e^{-i w t} and of e^{-i w t}, re and im.
+    ("fourier_re", 4 * len(SPECTRUM_HZ)), ("fourier_im", 4 * len(SPECTRUM_HZ)),
 )
 _SLICES = {}
 _offset = 0
@@ -126,7 +138,7 @@ class TakeSums:
         return self.vector[_SLICES[name]]
 
     def add(self, hand_state: np.ndarray, direction: np.ndarray, angles: np.ndarray, pulses: np.ndarray,
-            image_height: int) -> "TakeSums":
+            image_height: int, fps: float) -> "TakeSums":
         """Adds T frames (rows; 1-D inputs are one frame) and returns the new sums.
 
         Args:
@@ -134,6 +146,7 @@ class TakeSums:
             direction: (T, 12) V1/MT direction distributions; angles: (T, 12) MST angle distributions
                 (:func:`angle_distribution` of the Eq. 4 histogram); pulses: (T, 25) SNN pulses.
             image_height: pixels (lengths are divided by it).
+            fps: frame rate (the rhythm features are in Hz); frame j of the take is at time j / fps.
         """
         hand = np.atleast_2d(np.asarray(hand_state, dtype=float))
         direction, angles, pulses = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (direction, angles, pulses))
@@ -141,6 +154,7 @@ class TakeSums:
             raise InvalidArgument("hand_state", "and the other per-frame inputs must be finite")
         v = self.vector.copy()
         found = hand[:, 0] > 0.5
+        first_frame = self["frames"][0]
         xy = hand[found, 1:3] / image_height
         s = np.sqrt(np.maximum(hand[found, 3], 0.0)) / image_height
         v[_SLICES["frames"]] += len(hand)
@@ -161,6 +175,12 @@ class TakeSums:
             v[_SLICES["sum_step"]] += np.hypot(*(b - a).T).sum()
         if len(xy):
             v[_SLICES["last"]] = [xy[-1, 0], xy[-1, 1], 1.0]
+        if len(xy):
+            times = (first_frame + np.flatnonzero(found)) / float(fps)
+            phase = -2.0 * np.pi * SPECTRUM_HZ[:, None] * times[None, :]          # (F, n)
+            signals = np.vstack([xy.T, s[None, :], np.ones((1, len(s)))])           # (4, n)
+            v[_SLICES["fourier_re"]] += (np.cos(phase)[None] * signals[:, None, :]).sum(axis=2).reshape(-1)
+            v[_SLICES["fourier_im"]] += (np.sin(phase)[None] * signals[:, None, :]).sum(axis=2).reshape(-1)
         v[_SLICES["direction"]] += direction.sum(axis=0)
         v[_SLICES["angles"]] += angles.sum(axis=0)
         v[_SLICES["pulses"]] += pulses.sum(axis=0)
@@ -174,7 +194,23 @@ class TakeSums:
         if preset == "paper":
             return pulses
         return np.concatenate([pulses, _distribution(self["direction"]), _distribution(self["angles"]),
-                               self._path_descriptors()])
+                               self._path_descriptors(), self._rhythm()])
+
+    def _rhythm(self) -> np.ndarray:
+        n = self["found"][0]
+        if n < 2:
+            return np.zeros(N_RHYTHM)
+        sums = (self["fourier_re"] + 1j * self["fourier_im"]).reshape(4, len(SPECTRUM_HZ))
+        means = np.concatenate([self["sum_xy"], self["sum_s"]]) / n
+        # Fourier sums of the centred signals: sum (x - mean) e = sum x e - mean sum e.
+        centred = sums[:3] - means[:, None] * sums[3][None, :]
+        power = (np.abs(centred) ** 2).sum(axis=0)
+        total = power.sum()
+        if total <= 1e-18:
+            return np.zeros(N_RHYTHM)
+        peak = int(np.argmax(power))
+        share = power[max(peak - _PEAK_HALF_WIDTH, 0): peak + _PEAK_HALF_WIDTH + 1].sum() / total
+        return np.concatenate([np.add.reduceat(power, _BAND_STARTS) / total, [share]])
 
     def _path_descriptors(self) -> np.ndarray:
         n = self["found"][0]
@@ -210,18 +246,18 @@ def _distribution(sums: np.ndarray) -> np.ndarray:
 
 
 def take_features(preset: str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
-                  pulses: np.ndarray, image_height: int) -> np.ndarray:
+                  pulses: np.ndarray, image_height: int, fps: float) -> np.ndarray:
     """The SOM input of a whole take at once (same as adding its frames one by one to a TakeSums)."""
     return TakeSums.empty().add(hand_state, direction, angle_distribution(histogram), pulses,
-                                image_height).features(preset)
+                                image_height, fps).features(preset)
 
 
 def take_feature_weights(preset: str) -> np.ndarray | None:
     """Weights of the SOM's standardised features: each group (pulse sums, direction distribution, MST
-    angle distribution, path descriptors) gets the same total weight, 1 / sqrt(group size) per feature,
+    angle distribution, path descriptors, rhythm) gets the same total weight, 1 / sqrt(group size) per feature,
     so the 25 pulse sums do not outvote the 5 path descriptors. None (all equal) for the paper preset."""
     check_preset(preset)
     if preset == "paper":
         return None
-    groups = (N_PULSES, N_DIRECTIONS, N_DIRECTIONS, 5)
+    groups = (N_PULSES, N_DIRECTIONS, N_DIRECTIONS, 5, N_RHYTHM)
     return np.concatenate([np.full(n, 1.0 / np.sqrt(n)) for n in groups])

@@ -1,0 +1,280 @@
+"""Imitating one video (or one simulated take): observe, recognise, generate the arm's motion, record.
+
+Two modes (issue 4):
+
+- ``visuomotor`` (seed 000, section 2.2.3): the arm takes the GRNN's joint angles frame by frame, in
+  the same diagram as perception (one pass).
+- ``trajectory`` (seed 001, section 2.3): a first pass observes the whole take and classifies it; the
+  observed hand path is retargeted onto the robot's workspace; SSGA-2 plans the trajectory from seeds
+  (the knowledge database's best trajectory of the SOM node, the Drake IK solution of the retargeted
+  path and the GRNN's output); the knowledge database keeps the better trajectory; a second pass plays
+  the plan on the arm (perception and the classifier run beside it again, as in one diagram).
+
+``end_effector_px`` is the end effector as the demonstrator's camera sees it (the robot stands where
+the person's right shoulder was): by default the dataset's nominal camera at the video's size, or the
+take's own camera when a TakeSpec is given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gest_drake.core.mhi import PAPER_DURATION
+from gest_drake.errors import GestDrakeError, InvalidArgument
+
+MODES = ("visuomotor", "trajectory")
+GESTURE_NAMES = {0: "unidentified", 1: "greeting", 2: "fanning", 3: "rotating", 4: "closer_away"}
+MIN_FRAMES = PAPER_DURATION  # a take shorter than the MHI's memory carries no usable history
+
+
+@dataclass
+class ImitationResult:
+    """What one imitation produced (all arrays per video frame, T frames)."""
+
+    gesture: int | None                # 1-4, or None when unidentified
+    gesture_name: str
+    som_node: int
+    som_distance: float
+    frames: int
+    mode: str
+    joint_trajectory: np.ndarray       # T x 6, radians
+    end_effector_world: np.ndarray     # T x 3, metres
+    end_effector_px: np.ndarray        # T x 2, image frame of the demonstrator's camera
+    hand_targets_world: np.ndarray     # T x 3, the retargeted observed hand path
+    observation: dict                  # the perception outputs (gest_drake.diagrams.run_perception)
+    grnn_joint_angles: np.ndarray      # T x 6
+    ssga: object | None = None         # gest_drake.core.ssga.SSGA2Result in trajectory mode
+    seeded_from_knowledge: bool = False
+    html: str | None = None
+    timings_s: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        """The ``gest-drake imitate --json`` object."""
+        out = dict(gesture=self.gesture, gesture_name=self.gesture_name, som_node=self.som_node,
+                   som_distance=self.som_distance, frames=self.frames, mode=self.mode,
+                   joint_trajectory=self.joint_trajectory.tolist(), end_effector_px=self.end_effector_px.tolist(),
+                   hand_found_fraction=float(np.mean(self.observation["found"])), html=self.html,
+                   timings_s=self.timings_s)
+        if self.ssga is not None:
+            out["ssga2"] = dict(best_cost=self.ssga.best_cost, f_p=self.ssga.f_p, f_d=self.ssga.f_d,
+                                evaluations=int(self.ssga.n_evaluations), seeded_from_knowledge=self.seeded_from_knowledge)
+        return out
+
+
+def demonstrator_camera(width: int, height: int, spec=None):
+    """(X_WC RigidTransform, K 3x3) of the demonstrator's camera: ``spec``'s, or the nominal one."""
+    from gest_drake.core.camera import intrinsics
+    from gest_drake.demonstrator.scene import camera_pose
+    from gest_drake.demonstrator.take import TakeSpec
+
+    if spec is None:
+        spec = dataclasses.replace(TakeSpec(take_id="nominal", gesture=1, split="validation", seed=0),
+                                   width=int(width), height=int(height))
+    return camera_pose(spec), intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
+
+
+def project_to_camera(points_world: np.ndarray, X_WC, K: np.ndarray, width: int, height: int) -> np.ndarray:
+    """World points (T x 3) -> image frame (T x 2, px) of the camera X_WC, K."""
+    from gest_drake.core.camera import project
+
+    X_CW = X_WC.inverse()
+    p_c = points_world @ X_CW.rotation().matrix().T + X_CW.translation()
+    return project(p_c, K, width, height)
+
+
+def _resample(trajectory: np.ndarray, frames: int) -> np.ndarray:
+    """A stored trajectory of another length, stretched in time to ``frames`` configurations."""
+    trajectory = np.asarray(trajectory, dtype=float)
+    if len(trajectory) == frames:
+        return trajectory
+    old = np.linspace(0.0, 1.0, len(trajectory))
+    new = np.linspace(0.0, 1.0, frames)
+    return np.stack([np.interp(new, old, trajectory[:, j]) for j in range(trajectory.shape[1])], axis=1)
+
+
+def _make_source(video):
+    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.systems.video_source import VideoSource
+
+    if isinstance(video, (str, os.PathLike)):
+        return VideoSource.from_file(video), None
+    if isinstance(video, TakeSpec):
+        return video, video
+    if isinstance(video, VideoSource):
+        return video, None
+    raise InvalidArgument("video", f"must be a video file, a VideoSource or a TakeSpec, not {type(video).__name__}")
+
+
+def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | None = None, meshcat=None,
+            knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None) -> ImitationResult:
+    """Imitates one video with a trained model.
+
+    Args:
+        video: a video file, a gest_drake.systems.video_source.VideoSource, or a TakeSpec (the simulated
+            demonstrator as the camera).
+        model: a gest_drake.model.GestureModel.
+        mode: "visuomotor" or "trajectory" (module doc).
+        html: write the Meshcat recording as one self-contained HTML file here (atomically).
+        meshcat: a pydrake Meshcat to draw in (live); one is made (localhost) when ``html`` is given.
+        knowledge: a gest_drake.knowledge.KnowledgeBase (trajectory mode: seeds SSGA-2, keeps the best).
+        seed: seed of the tracker and of SSGA-2.
+        progress: progress bars on stderr.
+        ssga_config: gest_drake.core.ssga.SSGA2Config (default: the paper's settings).
+
+    Returns:
+        An :class:`ImitationResult`.
+    """
+    import time
+
+    from gest_drake.diagrams import build_imitation_diagram, observation_from_records
+
+    if mode not in MODES:
+        raise InvalidArgument("mode", f"must be one of {', '.join(MODES)}, not {mode!r}")
+    source, spec = _make_source(video)
+    if html is not None:
+        html = Path(html)
+        if html.suffix.lower() not in (".html", ".htm"):
+            raise InvalidArgument("html", f"must name an .html file, not {str(html)!r}")
+        if not html.resolve().parent.is_dir():
+            raise InvalidArgument("html", f"names a folder that does not exist: {html.parent}")
+        if meshcat is None:
+            meshcat = new_meshcat()
+    timings = {}
+    started = time.perf_counter()
+    first = build_imitation_diagram(source, model, meshcat if mode == "visuomotor" else None, "visuomotor",
+                                    seed=seed)
+    if first.num_frames < MIN_FRAMES:
+        raise InvalidArgument("video", f"has {first.num_frames} frame(s); at least {MIN_FRAMES} (the motion "
+                                       "history's memory) are needed")
+    records, verdict = _observe_and_classify(first, meshcat is not None and mode == "visuomotor", progress)
+    timings["observe"] = time.perf_counter() - started
+    observation = observation_from_records(records, first.fps, first.image_size)
+    width, height = first.image_size
+    X_WC, K = demonstrator_camera(width, height, spec)
+    from gest_drake.core.retarget import retarget_hand_path
+    from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
+
+    X_WB = default_robot_base()
+    retargeted = retarget_hand_path(observation["centroid"], np.where(observation["found"], observation["area"], 1.0),
+                                    observation["found"], first.image_size, X_WB)
+    chain = load_arm_chain(X_WB)
+    gesture, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
+    ssga_result, seeded = None, False
+    if mode == "visuomotor":
+        q = records["grnn_joint_angles"]
+    else:
+        started = time.perf_counter()
+        q, ssga_result, seeded = _plan(retargeted.targets_world, records["grnn_joint_angles"], chain, node,
+                                       gesture, knowledge, seed, ssga_config, progress)
+        timings["plan"] = time.perf_counter() - started
+        started = time.perf_counter()
+        second = build_imitation_diagram(source, model, meshcat, "trajectory", trajectory=q, seed=seed)
+        _observe_and_classify(second, meshcat is not None, progress)
+        timings["playback"] = time.perf_counter() - started
+    from gest_drake.core.kinematics import forward_kinematics
+
+    end_effector = forward_kinematics(chain, q)
+    written = None
+    if meshcat is not None:
+        draw_paths(meshcat, retargeted.targets_world, end_effector)
+        if html is not None:
+            write_html(meshcat, html)
+            written = str(html)
+    return ImitationResult(
+        gesture=gesture or None, gesture_name=GESTURE_NAMES.get(gesture, "unidentified"), som_node=node,
+        som_distance=distance, frames=first.num_frames, mode=mode, joint_trajectory=q,
+        end_effector_world=end_effector, end_effector_px=project_to_camera(end_effector, X_WC, K, width, height),
+        hand_targets_world=retargeted.targets_world, observation=observation,
+        grnn_joint_angles=records["grnn_joint_angles"], ssga=ssga_result, seeded_from_knowledge=seeded,
+        html=written, timings_s=timings)
+
+
+def _observe_and_classify(built, record: bool, progress: bool):
+    """Plays the diagram over the take; returns the recorded ports and the classifier's final verdict."""
+    from gest_drake.diagrams import perception_readers, record_frames
+
+    diagram = built.diagram
+    readers = perception_readers(diagram)
+    for name in ("joint_angles", "grnn_joint_angles", "gesture"):
+        port = diagram.GetOutputPort(name)
+        readers[name] = (lambda p: (lambda context: p.Eval(context)))(port)
+    visualizer = built.arm.visualizer
+    if record and visualizer is not None:
+        visualizer.StartRecording(False)
+    records = record_frames(diagram, built.fps, built.num_frames, readers, progress, desc="imitating")
+    if record and visualizer is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+    return records, records["gesture"][-1]
+
+
+def _plan(targets, grnn_q, chain, node, gesture, knowledge, seed, config, progress):
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.core.ssga import ssga2
+    from gest_drake.robot.ik import solve_path_ik
+
+    lower, upper = chain.position_lower, chain.position_upper
+    seeds, seeded = [], False
+    if knowledge is not None and gesture:
+        stored = knowledge.best(node)
+        if stored is not None:
+            seeds.append(np.clip(_resample(stored.trajectory, len(targets)), lower, upper))
+            seeded = True
+    ik = solve_path_ik(targets)
+    seeds += [ik.q, np.clip(grnn_q, lower, upper)]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=1, desc="SSGA-2", unit="eval", leave=False)
+
+    def report(done, total, best):
+        if bar is not None:
+            bar.total = total
+            bar.n = done
+            bar.set_postfix(best=f"{best:.4f}")
+            bar.refresh()
+
+    result = ssga2(targets, lambda q: forward_kinematics(chain, q), lower, upper, seeds=seeds, config=config,
+                   seed=seed, progress=report)
+    if bar is not None:
+        bar.close()
+    if knowledge is not None and gesture:
+        knowledge.offer(node, gesture, result.best, result.best_cost)
+        knowledge.record_trial(node, gesture, result.evaluations, result.best_cost_curve, result.best_cost, seeded)
+    return result.best, result, seeded
+
+
+def new_meshcat():
+    """A Meshcat server on localhost (a free port), with the arm seen from the demonstrator's camera side."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    params = MeshcatParams()
+    params.host = "localhost"
+    meshcat = Meshcat(params)
+    meshcat.SetCameraPose(np.array([-0.2, -2.6, 1.5]), np.array([-0.2, 0.0, 1.2]))
+    return meshcat
+
+
+def draw_paths(meshcat, hand_targets_world: np.ndarray, end_effector_world: np.ndarray) -> None:
+    """Draws the retargeted observed hand path (orange) and the end effector's path (blue)."""
+    from pydrake.geometry import Rgba
+
+    meshcat.SetLine("observed_hand_path", np.asarray(hand_targets_world, float).T, 3.0, Rgba(1.0, 0.55, 0.1, 1.0))
+    meshcat.SetLine("end_effector_path", np.asarray(end_effector_world, float).T, 3.0, Rgba(0.1, 0.4, 1.0, 1.0))
+
+
+def write_html(meshcat, path: os.PathLike | str) -> None:
+    """Writes Meshcat's scene and recorded animation as one self-contained HTML file, atomically."""
+    from gest_drake.store import atomic_path
+
+    text = meshcat.StaticHtml()
+    if "<html" not in text[:2000].lower():
+        raise GestDrakeError("Meshcat returned no HTML page")
+    with atomic_path(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")

@@ -1,0 +1,278 @@
+"""The trained model: GRNN visuo-motor map, SNN weights and SOM gesture classifier, and its folder.
+
+A model folder (written atomically, whole or not at all) holds:
+
+- ``manifest.json``: format "gest-drake-model", format version, preset, the hyperparameters, what it was
+  trained on (dataset, takes, frames, image size) and the cross-validation scores;
+- ``grnn.npz``: the training rows (standardised features and joint angles) and sigma;
+- ``snn.npz``: the SNN's lateral weights (25 x 25);
+- ``som.npz``: the SOM's weights, node labels, feature scaling and rejection threshold;
+- ``knowledge.sqlite``: the knowledge database, created by the first ``imitate --mode trajectory``.
+
+Every ``.npz`` is loaded without pickles; a missing, truncated, corrupt or newer-format folder is a
+clear error (gest_drake.errors.GestDrakeError naming the file).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gest_drake import __version__
+from gest_drake.core.features import check_preset, frame_features, take_feature_weights, take_features
+from gest_drake.core.grnn import GRNN, select_sigma
+from gest_drake.core.snn import SpikingGrid
+from gest_drake.core.som import SOMClassifier
+from gest_drake.errors import GestDrakeError, InvalidArgument
+from gest_drake.store import atomic_directory, load_npz, save_npz_atomic, write_json_atomic
+
+FORMAT = "gest-drake-model"
+FORMAT_VERSION = 1
+MANIFEST = "manifest.json"
+KNOWLEDGE_FILE = "knowledge.sqlite"
+# Sigma grid of the default preset's grouped cross-validation (features are standardised, so sigma is in
+# units of one feature's standard deviation; the paper's sigma = 1 is on it).
+SIGMA_GRID = (0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0)
+# SOM of the classifier (seed 001 sec. 2.2 gives no size; Fig. 5 shows at least 18 nodes): 6 x 6.
+SOM_ROWS, SOM_COLS = 6, 6
+# "Unidentified" beyond 1.6 x the 95th percentile of the training takes' distances to their nodes. Chosen
+# on the default dataset's validation and random takes (factor 2: 97% gestures right, 35% of random
+# motions unidentified; 1.6: 96% and 70%; 1.4: 89% and 85%), so the reported figures are tuned on them.
+SOM_REJECT_FACTOR = 1.6
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The classifier's answer for one take: gesture 1-4 or 0 (unidentified), SOM node, distance."""
+
+    gesture: int
+    node: int
+    distance: float
+
+
+@dataclass
+class GestureRecogniser:
+    """SNN pulse sums (and, in the default preset, motion and path descriptors) -> SOM -> gesture."""
+
+    preset: str
+    snn: SpikingGrid
+    som: SOMClassifier
+
+    def classify(self, features: np.ndarray) -> Verdict:
+        row = np.asarray(features, dtype=float)[None, :]
+        gesture = int(self.som.predict(row)[0])
+        node = int(self.som.predict_nodes(row)[0])
+        distance = float(self.som.distances(row)[0])
+        return Verdict(gesture, node, distance)
+
+
+def observation_hand_state(observation: dict) -> np.ndarray:
+    """(T, 4) [found, x, y, area] from an observation dict."""
+    found = np.asarray(observation["found"], dtype=float)
+    return np.column_stack([found, observation["centroid"], observation["area"]])
+
+
+def observation_frame_features(preset: str, observation: dict) -> np.ndarray:
+    """GRNN input rows of every frame of an observation."""
+    return frame_features(preset, observation["histogram"], observation["direction"],
+                          observation_hand_state(observation), observation["theta"],
+                          int(observation["image_size"][1]))
+
+
+@dataclass
+class GestureModel:
+    """A trained gest-drake model (see the module doc)."""
+
+    preset: str
+    grnn: GRNN
+    recogniser: GestureRecogniser
+    info: dict = field(default_factory=dict)
+    folder: Path | None = None
+
+    # ---------------------------------------------------------------------------------------- use
+
+    def joint_angles(self, observation: dict) -> np.ndarray:
+        """The GRNN's joint angles (T x 6) for every frame of an observation."""
+        return self.grnn.predict(observation_frame_features(self.preset, observation))
+
+    def pulses(self, observation: dict) -> np.ndarray:
+        """The SNN's pulses (T x 25) over an observation."""
+        return self.recogniser.snn.run(observation["centroid"], np.asarray(observation["found"], bool),
+                                       tuple(int(v) for v in observation["image_size"]))
+
+    def take_features(self, observation: dict) -> np.ndarray:
+        return take_features(self.preset, observation_hand_state(observation), observation["direction"],
+                             observation["histogram"], self.pulses(observation), int(observation["image_size"][1]),
+                             float(observation["fps"]))
+
+    def classify(self, observation: dict) -> Verdict:
+        return self.recogniser.classify(self.take_features(observation))
+
+    # ---------------------------------------------------------------------------------------- fit
+
+    @classmethod
+    def fit(cls, observations: list[dict], joint_angles: list[np.ndarray], labels: list[int], preset: str = "default",
+            seed: int = 0, info: dict | None = None) -> "GestureModel":
+        """Trains on takes: per-frame features against the demonstrator's joint angles (GRNN), and per-take
+        features against the gesture labels (SNN + SOM).
+
+        Args:
+            observations: one observation dict per take (gest_drake.diagrams.run_perception).
+            joint_angles: one T x 6 array per take (the truth's joint_angles).
+            labels: gesture 1-4 per take.
+            preset: "paper" (Eq. 4 histogram, sigma 1, SNN pulse sums only) or "default".
+            seed: seed of the SOM.
+        """
+        check_preset(preset)
+        if not observations:
+            raise InvalidArgument("dataset", "has no training takes")
+        if not (len(observations) == len(joint_angles) == len(labels)):
+            raise InvalidArgument("labels", "must give one label and one joint-angle array per observation")
+        X = [observation_frame_features(preset, o) for o in observations]
+        for x, q, o in zip(X, joint_angles, observations):
+            if len(x) != len(q):
+                raise InvalidArgument("joint_angles", f"has {len(q)} rows for a take of {len(x)} frames")
+        groups = np.concatenate([np.full(len(x), i) for i, x in enumerate(X)])
+        X, Y = np.vstack(X), np.vstack(joint_angles)
+        scores = {}
+        if preset == "paper":
+            sigma = 1.0  # seed 000 sec. 2.2.3: "a smoothing factor of 1"
+        else:
+            n_splits = min(5, len(observations))
+            sigma, scores = select_sigma(X, Y, SIGMA_GRID, groups, n_splits=n_splits) if n_splits >= 2 else (1.0, {})
+        grnn = GRNN(sigma=float(sigma)).fit(X, Y)
+        sizes = {tuple(int(v) for v in o["image_size"]) for o in observations}
+        if len(sizes) != 1:
+            raise InvalidArgument("dataset", f"mixes image sizes {sorted(sizes)}; train on one size")
+        image_size = sizes.pop()
+        snn = SpikingGrid().fit([(o["centroid"], np.asarray(o["found"], bool)) for o in observations], image_size)
+        recogniser = GestureRecogniser(preset, snn, None)  # type: ignore[arg-type]
+        model = cls(preset, grnn, recogniser)
+        F = np.stack([model.take_features(o) for o in observations])
+        recogniser.som = SOMClassifier(rows=SOM_ROWS, cols=SOM_COLS, seed=seed, reject_factor=SOM_REJECT_FACTOR,
+                                       feature_weights=take_feature_weights(preset)).fit(F, np.asarray(labels, int))
+        model.info = dict(info or {}, image_size=list(image_size), frames=int(len(X)), takes=len(observations),
+                          grnn_sigma=float(sigma), grnn_cv_mse={str(k): float(v) for k, v in scores.items()},
+                          som=dict(rows=SOM_ROWS, cols=SOM_COLS, seed=int(seed)))
+        return model
+
+    # ---------------------------------------------------------------------------------------- files
+
+    def save(self, folder: os.PathLike | str) -> Path:
+        """Writes the model folder atomically (replacing an older model there as a whole)."""
+        folder = Path(folder)
+        with atomic_directory(folder) as temp:
+            save_npz_atomic(temp / "grnn.npz", **grnn_arrays(self.grnn))
+            save_npz_atomic(temp / "snn.npz", weights=self.recogniser.snn.weights_)
+            save_npz_atomic(temp / "som.npz", **som_arrays(self.recogniser.som))
+            write_json_atomic(temp / MANIFEST, dict(format=FORMAT, format_version=FORMAT_VERSION,
+                                                    gest_drake=__version__, preset=self.preset, info=self.info,
+                                                    files=["grnn.npz", "snn.npz", "som.npz"]))
+        self.folder = folder
+        return folder
+
+    @classmethod
+    def load(cls, folder: os.PathLike | str) -> "GestureModel":
+        """Loads a model folder written by :meth:`save` (clear errors for anything else)."""
+        folder = Path(folder)
+        manifest = read_model_manifest(folder)
+        preset = manifest["preset"]
+        try:
+            grnn = grnn_from_arrays(load_npz(folder / "grnn.npz"))
+            snn = SpikingGrid()
+            snn.weights_ = _array(load_npz(folder / "snn.npz"), "weights", folder / "snn.npz", (25, 25))
+            som = som_from_arrays(load_npz(folder / "som.npz"), folder / "som.npz")
+        except (KeyError, ValueError, InvalidArgument) as error:
+            raise GestDrakeError(f"{folder} holds a damaged model ({error}); train it again") from None
+        return cls(preset, grnn, GestureRecogniser(preset, snn, som), manifest.get("info", {}), folder)
+
+    @property
+    def knowledge_path(self) -> Path | None:
+        return None if self.folder is None else self.folder / KNOWLEDGE_FILE
+
+
+def read_model_manifest(folder: Path) -> dict:
+    path = folder / MANIFEST
+    if not folder.is_dir():
+        raise GestDrakeError(f"{folder} is not a model folder (it does not exist); train one with "
+                             "`gest-drake train DATASET --out MODEL_DIR`")
+    if not path.is_file():
+        raise GestDrakeError(f"{folder} is not a gest-drake model folder ({MANIFEST} is missing)")
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise GestDrakeError(f"{path} is corrupt ({error}); train the model again") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise GestDrakeError(f"{path} is not a gest-drake model manifest")
+    version = manifest.get("format_version")
+    if not isinstance(version, int) or version > FORMAT_VERSION:
+        raise GestDrakeError(f"{folder} is a model of format version {version!r}, written by gest-drake "
+                             f"{manifest.get('gest_drake', '?')}; this gest-drake ({__version__}) reads up to "
+                             f"{FORMAT_VERSION}: upgrade gest-drake or train the model again")
+    if version < FORMAT_VERSION:
+        raise GestDrakeError(f"{folder} is a model of the older format version {version}; train it again")
+    if manifest.get("preset") not in ("paper", "default"):
+        raise GestDrakeError(f"{path} names no known preset ({manifest.get('preset')!r})")
+    return manifest
+
+
+def _array(arrays: dict, name: str, path: Path, shape: tuple | None = None) -> np.ndarray:
+    if name not in arrays:
+        raise GestDrakeError(f"{path} has no array {name!r}; train the model again")
+    value = arrays[name]
+    if shape is not None and value.shape != shape:
+        raise GestDrakeError(f"{path}: {name} has shape {value.shape}, not {shape}; train the model again")
+    if value.dtype.kind == "f" and not np.all(np.isfinite(value)):
+        raise GestDrakeError(f"{path}: {name} holds NaN or infinite values; train the model again")
+    return value
+
+
+def grnn_arrays(grnn: GRNN) -> dict:
+    return dict(X=grnn.X_, Y=grnn.Y_, mean=grnn.mean_, scale=grnn.scale_, sigma=np.float64(grnn.sigma),
+                standardize=np.bool_(grnn.standardize), cutoff=np.float64(grnn.cutoff))
+
+
+def grnn_from_arrays(arrays: dict) -> GRNN:
+    """A fitted GRNN rebuilt from :func:`grnn_arrays` (refitted on the stored rows: same predictions)."""
+    grnn = GRNN(sigma=float(arrays["sigma"]), standardize=bool(arrays["standardize"]), cutoff=float(arrays["cutoff"]))
+    X = arrays["X"] * (arrays["scale"] if grnn.standardize else 1.0) + (arrays["mean"] if grnn.standardize else 0.0)
+    return grnn.fit(X, arrays["Y"])
+
+
+def som_arrays(som: SOMClassifier) -> dict:
+    return dict(weights=som.som_.weights_, mean=som.mean_, scale=som.scale_, classes=som.classes_,
+                node_labels=som.node_labels_, node_labelled=som.node_labelled_, node_counts=som.node_counts_,
+                threshold=np.float64(som.threshold_),
+                hyper=np.array([som.rows, som.cols, som.sigma, som.learning_rate, som.num_iteration,
+                                som.reject_quantile, som.reject_factor, som.seed], dtype=float))
+
+
+def som_from_arrays(arrays: dict, path: Path) -> SOMClassifier:
+    """A fitted SOMClassifier rebuilt from :func:`som_arrays` (no refitting: the stored map itself)."""
+    from gest_drake.core.som import SOM
+
+    hyper = _array(arrays, "hyper", path, (8,))
+    rows, cols, sigma, rate, iterations, quantile, factor, seed = hyper
+    weights = _array(arrays, "weights", path)
+    if weights.ndim != 3 or weights.shape[:2] != (int(rows), int(cols)):
+        raise GestDrakeError(f"{path}: the SOM weights have shape {weights.shape}, not ({int(rows)}, {int(cols)}, d)")
+    dim = weights.shape[2]
+    som = SOMClassifier(rows=int(rows), cols=int(cols), sigma=float(sigma), learning_rate=float(rate),
+                        num_iteration=int(iterations), reject_quantile=float(quantile), reject_factor=float(factor),
+                        seed=int(seed))
+    som.som_ = SOM(int(rows), int(cols), dim, sigma=float(sigma), learning_rate=float(rate), seed=int(seed))
+    som.som_.weights_ = weights
+    som.mean_ = _array(arrays, "mean", path, (dim,))
+    som.scale_ = _array(arrays, "scale", path, (dim,))
+    som.n_features_in_ = dim
+    som.classes_ = _array(arrays, "classes", path)
+    nodes = int(rows) * int(cols)
+    som.node_labels_ = _array(arrays, "node_labels", path, (nodes,))
+    som.node_labelled_ = _array(arrays, "node_labelled", path, (nodes,)).astype(bool)
+    som.node_counts_ = _array(arrays, "node_counts", path)
+    som.threshold_ = float(_array(arrays, "threshold", path, ()))
+    return som

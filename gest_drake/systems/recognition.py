@@ -1,0 +1,113 @@
+"""The learned stages as thin LeafSystems: the GRNN visuo-motor map (seed 000, section 2.2.3) and the
+SNN + SOM gesture classifier (seed 001, section 2.2).
+
+Timing (gest_drake.systems.timing): the perception outputs of frame k are ready from t_k + 0.2 / fps;
+the classifier takes them at t_k + 0.3 / fps. The visuo-motor map is stateless.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from gest_drake.core.features import (FRAME_FEATURES, TAKE_FEATURES, TAKE_SUMS_SIZE, TakeSums, angle_distribution,
+                                      direction_distribution, frame_features)
+from gest_drake.core.snn import N_NEURONS, SNNState
+from gest_drake.systems.timing import CLASSIFY_OFFSET
+
+
+def _responses_port(system: LeafSystem, name: str, shape: tuple):
+    return system.DeclareAbstractInputPort(name, AbstractValue.Make(np.zeros(shape)))
+
+
+class VisuomotorMap(LeafSystem):
+    """GRNN from perception features to the arm's 6 joint angles, frame by frame (seed 000, sec. 2.2.3).
+
+    Input ports (frame k's perception outputs): ``histogram`` (36), ``v1_mt`` (3 x 12 x N ndarray),
+    ``hand_state`` (4: found, x, y, area; image frame), ``theta`` (6). Output port ``joint_angles`` (6,
+    radians, JOINT_NAMES order, clipped to the arm's limits), direct feedthrough from the inputs only.
+    """
+
+    def __init__(self, grnn, preset: str, image_height: int, neuron_shape: tuple, lower: np.ndarray,
+                 upper: np.ndarray):
+        super().__init__()
+        self._grnn, self._preset, self._height = grnn, preset, int(image_height)
+        self._lower, self._upper = np.asarray(lower, float), np.asarray(upper, float)
+        self._histogram = self.DeclareVectorInputPort("histogram", 36)
+        self._v1_mt = _responses_port(self, "v1_mt", neuron_shape)
+        self._hand = self.DeclareVectorInputPort("hand_state", 4)
+        self._theta = self.DeclareVectorInputPort("theta", 6)
+        inputs = {port.ticket() for port in (self._histogram, self._v1_mt, self._hand, self._theta)}
+        self.DeclareVectorOutputPort("joint_angles", BasicVector(6), self._calc_joint_angles,
+                                     prerequisites_of_calc=inputs)
+        self.feature_count = FRAME_FEATURES[preset]
+
+    def _calc_joint_angles(self, context, output) -> None:
+        row = frame_features(self._preset, self._histogram.Eval(context),
+                             direction_distribution(self._v1_mt.Eval(context)), self._hand.Eval(context),
+                             self._theta.Eval(context), self._height)
+        q = self._grnn.predict(row[None, :])[0]
+        output.SetFromVector(np.clip(q, self._lower, self._upper))
+
+
+class GestureClassifier(LeafSystem):
+    """The SNN (5 x 5, seed 001 sec. 2.2) fed by the hand position, and the SOM classifier of the take
+    so far.
+
+    Input ports (frame k's perception outputs): ``hand_state`` (4), ``v1_mt`` (3 x 12 x N ndarray),
+    ``histogram`` (36). Discrete state: the SNN's membrane, pulses and refractory trace (25 each) and the
+    take's running sums (gest_drake.core.features.TakeSums), updated at t_k + 0.3 / fps. Output ports
+    (state only, frames 0..k from t_k + 0.3 / fps):
+        pulses (25): the SNN's pulses of frame k.
+        take_features: the SOM input of the take so far (TAKE_FEATURES[preset]).
+        gesture (3): [gesture 1-4 or 0 = unidentified, SOM node (row * cols + col), distance to it].
+    """
+
+    def __init__(self, recogniser, image_size: tuple[int, int], neuron_shape: tuple, fps: float):
+        super().__init__()
+        self._recogniser = recogniser
+        self._size = (int(image_size[0]), int(image_size[1]))
+        self._fps = float(fps)
+        self._hand = self.DeclareVectorInputPort("hand_state", 4)
+        self._v1_mt = _responses_port(self, "v1_mt", neuron_shape)
+        self._histogram = self.DeclareVectorInputPort("histogram", 36)
+        initial = recogniser.snn.initial_state()
+        self._snn = self.DeclareDiscreteState(np.concatenate([initial.membrane, initial.pulses, initial.refractory]))
+        self._sums = self.DeclareDiscreteState(TAKE_SUMS_SIZE)
+        state = {self.discrete_state_ticket(self._snn), self.discrete_state_ticket(self._sums)}
+        self.DeclareVectorOutputPort("pulses", BasicVector(N_NEURONS), self._calc_pulses,
+                                     prerequisites_of_calc=state)
+        self.DeclareVectorOutputPort("take_features", BasicVector(TAKE_FEATURES[recogniser.preset]),
+                                     self._calc_features, prerequisites_of_calc=state)
+        self.DeclareVectorOutputPort("gesture", BasicVector(3), self._calc_gesture, prerequisites_of_calc=state)
+        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / fps, CLASSIFY_OFFSET / fps, self._update)
+
+    def _snn_state(self, context) -> SNNState:
+        v = context.get_discrete_state(self._snn).value()
+        return SNNState(v[:N_NEURONS].copy(), v[N_NEURONS:2 * N_NEURONS].copy(), v[2 * N_NEURONS:].copy())
+
+    def _take_sums(self, context) -> TakeSums:
+        return TakeSums(context.get_discrete_state(self._sums).value().copy())
+
+    def _update(self, context, discrete_state) -> None:
+        hand = self._hand.Eval(context)
+        found = hand[0] > 0.5
+        snn, pulses = self._recogniser.snn.step(self._snn_state(context), hand[1:3], found, self._size,
+                                                self._recogniser.snn.weights_)
+        sums = self._take_sums(context).add(hand, direction_distribution(self._v1_mt.Eval(context)),
+                                            angle_distribution(self._histogram.Eval(context)), pulses,
+                                            self._size[1], self._fps)
+        discrete_state.get_mutable_vector(self._snn).SetFromVector(
+            np.concatenate([snn.membrane, snn.pulses, snn.refractory]))
+        discrete_state.get_mutable_vector(self._sums).SetFromVector(sums.vector)
+
+    def _calc_pulses(self, context, output) -> None:
+        output.SetFromVector(self._snn_state(context).pulses)
+
+    def _calc_features(self, context, output) -> None:
+        output.SetFromVector(self._take_sums(context).features(self._recogniser.preset))
+
+    def _calc_gesture(self, context, output) -> None:
+        verdict = self._recogniser.classify(self._take_sums(context).features(self._recogniser.preset))
+        output.SetFromVector([verdict.gesture, verdict.node, verdict.distance])

@@ -1,0 +1,102 @@
+"""Training a model on a dataset of the simulated demonstrator (``gest-drake train``)."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gest_drake.errors import GestDrakeError, InvalidArgument
+
+GESTURES = (1, 2, 3, 4)
+
+
+@dataclass
+class DatasetTakes:
+    """The takes of one split of a dataset, with their observations once observed."""
+
+    dataset: Path
+    entries: list[dict]
+
+    @property
+    def ids(self) -> list[str]:
+        return [entry["id"] for entry in self.entries]
+
+    @property
+    def labels(self) -> list[int]:
+        return [entry["gesture"] if entry["gesture"] in GESTURES else 0 for entry in self.entries]
+
+    def video_paths(self) -> list[Path]:
+        return [self.dataset / entry["video"] for entry in self.entries]
+
+    def joint_angles(self) -> list[np.ndarray]:
+        from gest_drake.store import load_npz
+
+        return [load_npz(self.dataset / entry["truth"])["joint_angles"] for entry in self.entries]
+
+
+def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = True) -> DatasetTakes:
+    """The complete takes of ``split`` ("train" or "validation") of a dataset folder.
+
+    Raises:
+        GestDrakeError / InvalidArgument: not a dataset, or no such takes (an empty dataset).
+    """
+    from gest_drake.demonstrator.dataset import is_take_complete, read_manifest
+
+    dataset = Path(dataset)
+    manifest = read_manifest(dataset)
+    entries = [entry for entry in manifest["takes"] if entry["split"] == split
+               and (not gestures_only or entry["gesture"] in GESTURES)]
+    missing = [entry["id"] for entry in entries if not is_take_complete(dataset, entry["id"])]
+    if missing:
+        raise GestDrakeError(f"{dataset} is not complete (take {missing[0]} and {len(missing) - 1} more are "
+                             "missing); run the same `gest-drake dataset` command again to finish it")
+    if not entries:
+        raise InvalidArgument("dataset", f"{dataset} has no {split} takes of gestures 1-4")
+    return DatasetTakes(dataset, entries)
+
+
+def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: str = "default",
+                jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None):
+    """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
+
+    Args:
+        dataset: a dataset folder (``gest-drake dataset``).
+        out_dir: where to write the model folder (atomically); None: do not write.
+        preset: "paper" or "default" (gest_drake.core.features).
+        jobs: processes observing takes in parallel (the result does not depend on it).
+        seed: seed of the trackers and the SOM.
+        progress: progress bars on stderr.
+        observations: the training takes' observations, when the caller has them already.
+
+    Returns:
+        (model, observations of the training takes).
+    """
+    from gest_drake.core.features import check_preset
+    from gest_drake.model import GestureModel
+    from gest_drake.observe import observe_videos
+
+    check_preset(preset)
+    if out_dir is not None:
+        out = Path(out_dir)
+        if out.exists() and not out.is_dir():
+            raise InvalidArgument("out", f"{out} exists and is not a folder")
+        if not out.resolve().parent.is_dir():
+            raise InvalidArgument("out", f"names a folder inside one that does not exist: {out.parent}")
+    takes = dataset_takes(dataset, "train")
+    started = time.perf_counter()
+    if observations is None:
+        observations = observe_videos(takes.video_paths(), seed=seed, jobs=jobs, progress=progress,
+                                      desc="observing training takes")
+    observed_s = time.perf_counter() - started
+    info = dict(dataset=str(Path(dataset).resolve()), train_takes=takes.ids, seed=int(seed),
+                observe_s=round(observed_s, 2))
+    started = time.perf_counter()
+    model = GestureModel.fit(observations, takes.joint_angles(), takes.labels, preset=preset, seed=seed, info=info)
+    model.info["fit_s"] = round(time.perf_counter() - started, 2)
+    if out_dir is not None:
+        model.save(out_dir)
+    return model, observations
