@@ -173,7 +173,8 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
                                        gesture, knowledge, seed, ssga_config, progress)
         timings["plan"] = time.perf_counter() - started
         started = time.perf_counter()
-        second = build_imitation_diagram(source, model, meshcat, "trajectory", trajectory=q, seed=seed)
+        replay = source.copy() if spec is None else source  # a system belongs to one diagram only
+        second = build_imitation_diagram(replay, model, meshcat, "trajectory", trajectory=q, seed=seed)
         _observe_and_classify(second, meshcat is not None, progress)
         timings["playback"] = time.perf_counter() - started
     from gest_drake.core.kinematics import forward_kinematics
@@ -254,18 +255,22 @@ def new_meshcat():
     """A Meshcat server on localhost (a free port), with the arm seen from the demonstrator's camera side."""
     from pydrake.geometry import Meshcat, MeshcatParams
 
+    import logging
+
+    logging.getLogger("drake").setLevel(logging.WARNING)  # not "Meshcat listening..." on every run
     params = MeshcatParams()
     params.host = "localhost"
     meshcat = Meshcat(params)
+    meshcat.SetProperty("/Axes", "visible", False)  # the world triad's red and green would read as the arm
     meshcat.SetCameraPose(np.array([-0.2, -2.6, 1.5]), np.array([-0.2, 0.0, 1.2]))
     return meshcat
 
 
 def draw_paths(meshcat, hand_targets_world: np.ndarray, end_effector_world: np.ndarray) -> None:
-    """Draws the retargeted observed hand path (orange) and the end effector's path (blue)."""
+    """Draws the retargeted observed hand path (green) and the end effector's path (blue)."""
     from pydrake.geometry import Rgba
 
-    meshcat.SetLine("observed_hand_path", np.asarray(hand_targets_world, float).T, 3.0, Rgba(1.0, 0.55, 0.1, 1.0))
+    meshcat.SetLine("observed_hand_path", np.asarray(hand_targets_world, float).T, 3.0, Rgba(0.1, 0.7, 0.25, 1.0))
     meshcat.SetLine("end_effector_path", np.asarray(end_effector_world, float).T, 3.0, Rgba(0.1, 0.4, 1.0, 1.0))
 
 

@@ -36,3 +36,28 @@ def tiny_dataset_copy(tiny_dataset, tmp_path) -> Path:
     copy = tmp_path / "dataset"
     shutil.copytree(tiny_dataset, copy)
     return copy
+
+
+# Two takes per gesture at the paper's 160 x 120 (one to train on, one to validate): about 10 s to
+# render, enough to train a model that the imitation tests can run.
+SMALL = dict(per_gesture=2, train_per_gesture=1, random=0)
+
+
+@pytest.fixture(scope="session")
+def small_dataset(tmp_path_factory) -> Path:
+    """A complete small dataset at 160 x 120; tests must not modify it."""
+    from gest_drake.demonstrator.dataset import write_dataset
+
+    out_dir = tmp_path_factory.mktemp("small") / "dataset"
+    write_dataset(out_dir, progress=False, **SMALL)
+    return out_dir
+
+
+@pytest.fixture(scope="session")
+def small_model(small_dataset, tmp_path_factory):
+    """A default-preset model trained on ``small_dataset``, saved in its own folder (read-only for tests)."""
+    from gest_drake.training import train_model
+
+    folder = tmp_path_factory.mktemp("model") / "model"
+    model, _ = train_model(small_dataset, folder, preset="default", progress=False)
+    return model

@@ -6,8 +6,9 @@ Per frame (numpy/OpenCV only, no pydrake):
    hue/saturation/value look-up table, applied by ``cv2.calcBackProject``) gives every pixel the
    probability ``p`` of having the target colour: skin by default (light to dark), or the paper's blue
    glove. ``ColourModel.calibrate`` fits the table from frames with known hand pixels.
-2. Motion. The absolute difference of consecutive grey frames, thresholded and dilated, feeds a motion
-   energy ``E`` that decays by ``motion_decay`` per frame. Target pixels are weighted by motion,
+2. Motion. The absolute difference of consecutive grey frames, graded (0 below ``motion_threshold``
+   grey levels, 1 from ``motion_full``) and dilated, feeds a motion energy ``E`` that decays by
+   ``motion_decay`` per frame. Target pixels are weighted by motion,
    ``w = p * (still_weight + (1 - still_weight) * E)``, so a moving hand beats a still face or a still
    other hand of the same colour; while a track exists, ``w`` is also multiplied by a Gaussian prior
    around the previous estimate.
@@ -20,14 +21,17 @@ Per frame (numpy/OpenCV only, no pydrake):
 4. Output. Inside the best template (grown by ``mask_margin``), the colour probability is refined by a
    guided filter (He et al. 2013) whose guide is the grey image: JPEG/MJPEG video keeps luminance at full
    resolution but halves the chroma (4:2:0), so the hue, hence ``p``, is smeared over the hand's
-   silhouette; the filter re-draws ``p``'s edge along the luminance edge, and the hand mask is the refined
-   probability above ``mask_threshold``, its largest connected part (and parts at least
+   silhouette; the filter re-draws ``p``'s edge along the luminance edge. The guide is the grey level's
+   contrast to the window's background level (median grey of its pixels outside the template), since a lit hand is
+   brighter than the wall but its shaded rim darker. Contrasted rim pixels touching the mask join it when
+   their chroma is skin-ish or they are too dark for chroma to mean anything. The hand mask is the refined
+   probability above ``mask_threshold`` plus that rim, its largest connected part (and parts at least
    ``min_part_fraction`` of it). The centroid is the mask's centroid in the image frame (x right, y up,
    origin at the image centre, ``gest_drake.core.camera``).
 5. Found. A mask counts only with colour and motion evidence: at least ``min_area_frac`` of the image
    and, inside it, a mean motion energy of ``acquire_motion`` to start a track and ``keep_motion`` to keep
    one; a still scene therefore loses the track within about ``log(keep_motion) / log(motion_decay)``
-   frames (18 at the defaults).
+   frames (9 at the defaults).
 Chromosome (10 genes, Table 1): ``[u, v, r_0, ..., r_7]``: the template's centre in pixel column/row
 coordinates and 8 radii (pixels) of a star-shaped polygon at angles ``k * 45`` degrees
 (counterclockwise on screen from the +x axis); the radius between two genes is interpolated linearly in
@@ -87,7 +91,11 @@ class HandConfig:
     sigma_radius_frac: float = 0.015  # mutation step of a radius at the worst fitness, fraction of H
     sigma_min_factor: float = 0.15  # the step of the best member, relative to the worst member's
     # --- motion and tracking (ours) ---
-    motion_threshold: float = 20.0  # grey-level difference that counts as motion (MJPEG noise stays below)
+    # Graded motion: a grey-level difference d counts (d - motion_threshold) / (motion_full - motion_threshold),
+    # clipped to [0, 1]. Graded, not yes/no, so a face nodding by a pixel or two (differences of a few levels
+    # at its edges) weighs far less than a hand sweeping across the wall (tens of levels).
+    motion_threshold: float = 8.0  # grey-level difference below which a change is noise (MJPEG stays below)
+    motion_full: float = 40.0  # grey-level difference that counts as full motion
     motion_dilate: int = 5  # dilation (pixels) of the motion mask, so a uniform hand's inside counts
     motion_decay: float = 0.8  # motion energy kept from one frame to the next
     still_weight: float = 0.15  # weight of a target pixel without motion energy
@@ -97,13 +105,19 @@ class HandConfig:
     # --- found / not found (ours) ---
     min_area_frac: float = 0.001  # smallest hand mask, fraction of the image (19 px at 160 x 120)
     acquire_motion: float = 0.25  # mean motion energy inside the mask needed to start a track
-    keep_motion: float = 0.02  # mean motion energy needed to keep a track
+    # mean motion energy needed to keep a track: high enough that a hand hanging still beside the body (real
+    # clip 2m_Clear/clip_2) is let go within ~9 frames, so the track moves on to the arm that moves
+    keep_motion: float = 0.15
     # --- output mask (ours) ---
     mask_margin: int = 2  # pixels added to the best template's radii before it cuts the colour mask
     guide_radius: int = 2  # guided filter window (2 r + 1 pixels): spans the 4:2:0 chroma smear
     guide_eps: float = 1e-3  # guided filter regulariser, grey in [0, 1]: edges below ~0.03 (8 levels) blur
-    mask_threshold: float = 0.4  # refined colour probability of a mask pixel (below 0.5: border pixels mix)
+    mask_threshold: float = 0.38  # refined colour probability of a mask pixel (below 0.5: border pixels mix)
     min_part_fraction: float = 0.25  # mask parts smaller than this fraction of the largest are dropped
+    contrast_gain: float = 4.0  # guide = gain x |grey - background level|, so 64 grey levels of contrast span it
+    rim_p: float = 0.05  # a contrasted pixel next to the mask joins it if its colour probability reaches this...
+    rim_dark: int = 40  # ... or if it is this dark (grey): shaded skin, whose hue and saturation are noise
+    rim_contrast: float = 20.0  # grey levels from the background level that make a pixel a rim candidate
 
 
 def _circular_hue_distance(h: np.ndarray, centre: float) -> np.ndarray:
@@ -311,6 +325,7 @@ class _Geometry:
     stride: np.ndarray  # (2,) flat index step of a column and a row in the padded map
 
 
+_NEIGHBOURS = np.ones((3, 3), np.uint8)  # 8-neighbourhood of a pixel
 _OUTLINE_VERTICES = 32  # vertices of the polygon that rasterises a template (4 per radius gene)
 
 
@@ -433,7 +448,10 @@ class HandTracker:
         if state.previous_grey is None:
             energy = np.zeros((height, width), np.float32)
         else:
-            moving = cv2.threshold(cv2.absdiff(grey, state.previous_grey), c.motion_threshold, 1, cv2.THRESH_BINARY)[1]
+            moving = cv2.absdiff(grey, state.previous_grey).astype(np.float32)
+            moving -= np.float32(c.motion_threshold)
+            moving *= np.float32(1.0 / (c.motion_full - c.motion_threshold))
+            np.clip(moving, 0.0, 1.0, out=moving)
             if self._motion_kernel is not None:
                 moving = cv2.dilate(moving, self._motion_kernel)
             energy = np.maximum(state.motion_energy * np.float32(c.motion_decay), moving, dtype=np.float32)
@@ -525,8 +543,22 @@ class HandTracker:
         rows, cols = slice(int(r0), int(max(r1, r0 + 1))), slice(int(c0), int(max(c1, c0 + 1)))
         template = np.zeros((rows.stop - rows.start, cols.stop - cols.start), np.uint8)
         cv2.fillPoly(template, [np.rint((outline - (c0, r0)) * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
-        refined = _guided_filter(grey[rows, cols], prob[rows, cols], c.guide_radius, c.guide_eps)
+        grey_w, prob_w = grey[rows, cols], prob[rows, cols]
+        background = grey_w[template == 0]  # the window's ring outside the template: mostly wall
+        if background.size:
+            # Contrast to the background level, not the grey level itself, guides the filter: a lit hand is
+            # brighter than the wall and its shaded rim darker, so only the contrast grows with hand-ness.
+            contrast = np.abs(grey_w - np.float32(np.median(background)), dtype=np.float32)
+            guide = np.minimum(contrast * np.float32(c.contrast_gain), 255).astype(np.uint8)
+        else:
+            contrast, guide = None, grey_w
+        refined = _guided_filter(guide, prob_w, c.guide_radius, c.guide_eps)
         selected = (refined >= c.mask_threshold).view(np.uint8) & template
+        if contrast is not None:
+            # The rim: contrasted pixels touching the mask whose chroma is skin-ish (4:2:0 mixes it with the
+            # wall's) or that are too dark for chroma to mean anything (the shaded side of the hand).
+            rim = (contrast >= c.rim_contrast) & ((prob_w >= c.rim_p) | (grey_w <= c.rim_dark))
+            selected |= rim.view(np.uint8) & template & cv2.dilate(selected, _NEIGHBOURS)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(selected, connectivity=8)
         if n <= 1:
             return np.zeros(template.shape, bool), rows, cols

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.primitives import MultibodyPositionToGeometryPose
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from gest_drake.robot.kinematics import add_imitator
 

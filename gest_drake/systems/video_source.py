@@ -50,6 +50,11 @@ class VideoSource(LeafSystem):
         frames = read_video(path)
         return cls(frames, fps or video_fps(path), name=str(path))
 
+    def copy(self) -> "VideoSource":
+        """A new VideoSource playing the same frames (a system can belong to one diagram only)."""
+        frames = np.stack([image.data[:, :, :3] for image in self._images])
+        return VideoSource(frames, self._fps, name=self.get_name() or "video")
+
     @staticmethod
     def _to_image(rgba: np.ndarray) -> ImageRgba8U:
         image = ImageRgba8U(rgba.shape[1], rgba.shape[0])

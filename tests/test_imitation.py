@@ -1,0 +1,135 @@
+"""The imitation diagram end to end: both modes, the JSON of `gest-drake imitate`, the knowledge
+database improving trial after trial, the recorded HTML opened in headless Chromium, bad input."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from gest_drake.cli import main
+from gest_drake.errors import InvalidArgument
+from gest_drake.imitation import imitate
+from gest_drake.knowledge import KnowledgeBase
+from gest_drake.training import dataset_takes
+from gest_drake.video import read_video, write_video
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def rotating_video(small_dataset):
+    takes = dataset_takes(small_dataset, "validation")
+    return next(path for path, label in zip(takes.video_paths(), takes.labels) if label == 3)
+
+
+def test_imitate_json_has_the_documented_fields(small_model, rotating_video, capsys):
+    assert main(["imitate", str(rotating_video), "--model", str(small_model.folder), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    T = len(read_video(rotating_video))
+    assert out["mode"] == "visuomotor" and out["frames"] == T
+    assert out["gesture"] in (None, 1, 2, 3, 4)
+    assert out["gesture_name"] in ("greeting", "fanning", "rotating", "closer_away", "unidentified")
+    assert isinstance(out["som_node"], int)
+    q, px = np.array(out["joint_trajectory"]), np.array(out["end_effector_px"])
+    assert q.shape == (T, 6) and px.shape == (T, 2) and np.all(np.isfinite(q)) and np.all(np.isfinite(px))
+
+
+def test_visuomotor_mode_plays_the_grnn_and_the_end_effector_is_projected(small_model, rotating_video):
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.robot.kinematics import load_arm_chain
+
+    result = imitate(rotating_video, small_model)
+    # The arm shows exactly the GRNN's (limit-clipped) joint angles of the same frame.
+    np.testing.assert_array_equal(result.joint_trajectory, result.grnn_joint_angles)
+    chain = load_arm_chain()
+    np.testing.assert_allclose(result.end_effector_world, forward_kinematics(chain, result.joint_trajectory))
+    assert np.all(result.joint_trajectory >= chain.position_lower - 1e-12)
+    assert np.all(result.joint_trajectory <= chain.position_upper + 1e-12)
+    # The robot's base projects where the demonstrator's camera sees the person's right shoulder (the
+    # truth of the nominal take, computed by the demonstrator's own plant).
+    import dataclasses
+
+    from gest_drake.demonstrator.scene import kinematic_truth
+    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.imitation import demonstrator_camera, project_to_camera
+    from gest_drake.robot.kinematics import default_robot_base
+
+    spec = dataclasses.replace(TakeSpec(take_id="nominal", gesture=1, split="validation", seed=0), width=160,
+                               height=120)
+    truth = kinematic_truth(spec)
+    X_WC, K = demonstrator_camera(160, 120)
+    shoulder = project_to_camera(default_robot_base()[:3, 3][None], X_WC, K, 160, 120)[0]
+    np.testing.assert_allclose(shoulder, truth["shoulder_px"][0], atol=0.5)
+
+
+def test_trajectory_mode_improves_through_the_knowledge_database(small_model, rotating_video, tmp_path):
+    from gest_drake.core.ssga import SSGA2Config
+
+    config = SSGA2Config(evaluations_per_configuration=60)  # a short budget keeps the test quick
+    with KnowledgeBase(tmp_path / "knowledge.sqlite") as knowledge:
+        first = imitate(rotating_video, small_model, mode="trajectory", knowledge=knowledge, ssga_config=config)
+        second = imitate(rotating_video, small_model, mode="trajectory", knowledge=knowledge, ssga_config=config)
+        assert not first.seeded_from_knowledge or first.gesture is None
+        if first.gesture is not None:
+            assert second.seeded_from_knowledge
+            stored = knowledge.best(first.som_node)
+            assert stored is not None and stored.cost == pytest.approx(min(first.ssga.best_cost, second.ssga.best_cost))
+            assert second.ssga.best_cost <= first.ssga.best_cost + 1e-12
+            assert len(knowledge.trials(first.som_node)) == 2
+    assert np.all(np.diff(first.ssga.best_cost_curve) <= 1e-15)
+    assert first.joint_trajectory.shape == (first.frames, 6)
+
+
+def test_videos_shorter_than_the_motion_history_are_refused(small_model, rotating_video, tmp_path, capsys):
+    short = tmp_path / "short.avi"
+    write_video(short, read_video(rotating_video)[:4], 30.0)
+    with pytest.raises(InvalidArgument, match="at least 5"):
+        imitate(short, small_model)
+    assert main(["imitate", str(short), "--model", str(small_model.folder)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "at least 5" in err[0]
+    assert main(["imitate", str(rotating_video), "--model", str(tmp_path / "no_model")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["imitate", str(rotating_video), "--model", str(small_model.folder), "--html",
+                 str(tmp_path / "x.png")]) == 2
+    assert "must name an .html file" in capsys.readouterr().err
+
+
+def _pixels(html, tmp_path, name) -> tuple[int, int]:
+    """Renders the HTML page in headless Chromium; counts pixels of the arm's orange links and of the
+    observed hand path's green line."""
+    import matplotlib.image
+
+    shot = tmp_path / f"{name}.png"
+    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    "--no-first-run", f"--user-data-dir={tmp_path / ('profile-' + name)}", "--window-size=800,600",
+                    "--virtual-time-budget=8000", f"--screenshot={shot}", html.as_uri()],
+                   check=True, timeout=120, capture_output=True)
+    image = matplotlib.image.imread(shot)[..., :3] * 255
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    orange = int(((r > 170) & (g > 50) & (g < 150) & (b < 80)).sum())
+    green = int(((g > 120) & (r < 90) & (b < 120) & (g > r + 50)).sum())
+    return orange, green
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed (apt-get install chromium)")
+def test_recorded_html_shows_the_arm_in_chromium(small_model, rotating_video, tmp_path):
+    from gest_drake.imitation import new_meshcat, write_html
+
+    html = tmp_path / "imitation.html"
+    meshcat = new_meshcat()
+    result = imitate(rotating_video, small_model, html=html, meshcat=meshcat)
+    assert result.html == str(html) and html.stat().st_size > 100_000
+    drawn, path = _pixels(html, tmp_path, "arm")
+    # The same scene without the arm: the count must drop to (nearly) nothing, so the test can fail.
+    meshcat.Delete("/drake/imitator")
+    bare = tmp_path / "bare.html"
+    write_html(meshcat, bare)
+    bare_drawn, bare_path = _pixels(bare, tmp_path, "bare")
+    assert drawn > 100 and bare_drawn < drawn / 20
+    assert path > 20 and bare_path > 20  # the observed hand path (green) is drawn beside the arm

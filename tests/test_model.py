@@ -1,0 +1,107 @@
+"""The trained model and its folder: round trip, clear errors for damaged, foreign, newer-format folders,
+empty datasets; the GRNN inside predicts what Nadaraya-Watson predicts on its own training rows."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from gest_drake.cli import main
+from gest_drake.errors import GestDrakeError, InvalidArgument
+from gest_drake.model import FORMAT_VERSION, GestureModel
+from gest_drake.observe import observe_video
+from gest_drake.training import dataset_takes
+
+
+def _validation_observations(dataset):
+    takes = dataset_takes(dataset, "validation")
+    return takes, [observe_video(path) for path in takes.video_paths()]
+
+
+def test_saved_model_predicts_exactly_what_the_trained_one_does(small_model, small_dataset, tmp_path):
+    loaded = GestureModel.load(small_model.folder)
+    takes, observations = _validation_observations(small_dataset)
+    for observation in observations:
+        np.testing.assert_array_equal(loaded.joint_angles(observation), small_model.joint_angles(observation))
+        assert loaded.classify(observation) == small_model.classify(observation)
+    manifest = json.loads((small_model.folder / "manifest.json").read_text())
+    assert manifest["format_version"] == FORMAT_VERSION and manifest["preset"] == "default"
+    assert manifest["info"]["train_takes"] == ["g1_000", "g2_000", "g3_000", "g4_000"]
+
+
+def test_model_outputs_are_finite_and_in_range(small_model, small_dataset):
+    _, observations = _validation_observations(small_dataset)
+    for observation in observations:
+        q = small_model.joint_angles(observation)
+        assert q.shape == (len(observation["found"]), 6) and np.all(np.isfinite(q))
+        verdict = small_model.classify(observation)
+        assert verdict.gesture in (0, 1, 2, 3, 4) and 0 <= verdict.node < 36 and np.isfinite(verdict.distance)
+
+
+def _copy(model, tmp_path):
+    folder = tmp_path / "model"
+    shutil.copytree(model.folder, folder)
+    return folder
+
+
+def test_damaged_foreign_and_newer_model_folders_are_clear_errors(small_model, tmp_path):
+    folder = _copy(small_model, tmp_path)
+    grnn = folder / "grnn.npz"
+    grnn.write_bytes(grnn.read_bytes()[: grnn.stat().st_size // 2])
+    with pytest.raises(GestDrakeError, match="grnn.npz is truncated or corrupt"):
+        GestureModel.load(folder)
+    folder = _copy(small_model, tmp_path / "b")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest["format_version"] = FORMAT_VERSION + 1
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(GestDrakeError, match="upgrade gest-drake or train the model again"):
+        GestureModel.load(folder)
+    (folder / "manifest.json").write_text("{not json")
+    with pytest.raises(GestDrakeError, match="manifest.json is corrupt"):
+        GestureModel.load(folder)
+    with pytest.raises(GestDrakeError, match="does not exist"):
+        GestureModel.load(tmp_path / "nowhere")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(GestDrakeError, match="manifest.json is missing"):
+        GestureModel.load(tmp_path / "empty")
+    folder = _copy(small_model, tmp_path / "c")
+    (folder / "som.npz").unlink()
+    with pytest.raises(GestDrakeError, match="som.npz does not exist"):
+        GestureModel.load(folder)
+
+
+def test_train_refuses_an_empty_dataset_and_bad_arguments(small_dataset, tmp_path, capsys):
+    empty = tmp_path / "empty"
+    shutil.copytree(small_dataset, empty)
+    manifest = json.loads((empty / "manifest.json").read_text())
+    manifest["takes"] = [t for t in manifest["takes"] if t["split"] != "train"]
+    (empty / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(InvalidArgument, match="has no train takes"):
+        dataset_takes(empty, "train")
+    assert main(["train", str(empty), "--out", str(tmp_path / "m"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "has no train takes" in err[0]
+    assert main(["train", str(tmp_path / "nothing"), "--out", str(tmp_path / "m"), "--quiet"]) == 2
+    assert "is not a gest-drake dataset" in capsys.readouterr().err
+    assert not (tmp_path / "m").exists()
+
+
+def test_paper_preset_uses_the_histogram_and_sigma_one(small_dataset, tmp_path):
+    from gest_drake.training import train_model
+
+    model, observations = train_model(small_dataset, tmp_path / "paper", preset="paper", progress=False)
+    assert model.preset == "paper" and model.grnn.sigma == 1.0 and model.grnn.n_features_in_ == 36
+    assert model.recogniser.som.n_features_in_ == 25
+    # The GRNN with sigma 1 on its own training rows equals a direct Nadaraya-Watson average.
+    from gest_drake.model import observation_frame_features
+
+    X = observation_frame_features("paper", observations[0])[:10]
+    Z = (X - model.grnn.mean_) / model.grnn.scale_
+    d2 = ((Z[:, None, :] - model.grnn.X_[None]) ** 2).sum(axis=2)
+    w = np.exp(-(d2 - d2.min(axis=1, keepdims=True)) / 2.0)
+    expected = w @ model.grnn.Y_ / w.sum(axis=1, keepdims=True)
+    np.testing.assert_allclose(model.grnn.predict(X), expected, rtol=0, atol=1e-12)
+    assert GestureModel.load(tmp_path / "paper").preset == "paper"
