@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gest_drake.core.camera import mask_centroid, signed_area
+from gest_drake.core.camera import image_to_pixel, mask_centroid, signed_area
 from gest_drake.core.hand import HandConfig, segment_video
 from gest_drake.video import read_video, write_video
 
@@ -43,13 +43,7 @@ def _scores(observations, truth):
     return float(np.median(ious)), float(np.median(errors))
 
 
-# The must-show (median IoU >= 0.85 per gesture on decoded video) is not met on every take yet: on these
-# takes gestures 1 and 3 reach a median IoU of 0.79 and 0.76 (the 4:2:0 chroma smear on a ~100 px hand).
-# Strict xfail: the test reports as soon as they do meet it.
-_NOT_YET = pytest.mark.xfail(strict=True, reason="must-show IoU 0.85 not yet met on decoded video for this take")
-
-
-@pytest.mark.parametrize("gesture", [pytest.param(1, marks=_NOT_YET), 2, pytest.param(3, marks=_NOT_YET), 4])
+@pytest.mark.parametrize("gesture", [1, 2, 3, 4])
 def test_decoded_video_meets_the_must_show(decoded_takes, gesture):
     frames, truth = decoded_takes[gesture]
     assert frames.shape[1:] == truth["hand_mask"].shape[1:] + (3,)
@@ -60,8 +54,8 @@ def test_decoded_video_meets_the_must_show(decoded_takes, gesture):
 
 @pytest.mark.parametrize("gesture", [1, 2, 3, 4])
 def test_decoded_video_floor(decoded_takes, gesture):
-    """What is reached today on every gesture (the tracker before the guided-filter mask scored median IoU
-    0.61-0.80 per gesture on decoded validation takes): a regression guard below the must-show."""
+    """A regression guard below the must-show, with the centroid held tighter than it (the tracker before
+    the guided-filter mask scored median IoU 0.61-0.80 per gesture on decoded validation takes)."""
     frames, truth = decoded_takes[gesture]
     iou, error = _scores(segment_video(frames, seed=0), truth)
     assert iou >= 0.72 and error <= 1.0, (iou, error)
@@ -110,3 +104,45 @@ def test_real_counterclockwise_circle():
     # spans several radii of the hand, not a jitter around one point.
     assert signed_area(path) > 0
     assert np.ptp(path, axis=0).min() > 10.0
+
+
+def _pixel_path(observations, width, height):
+    """Found frames' centroids as pixel column/row (the boxes below were read off pixel-grid images)."""
+    return {k: image_to_pixel(o.centroid, width, height) for k, o in enumerate(observations) if o.found}
+
+
+def _inside(point, box):
+    (c0, c1), (r0, r1) = box
+    return c0 <= point[0] <= c1 and r0 <= point[1] <= r1
+
+
+@pytest.mark.skipif(not (REAL / "2m_Clear" / "clip_4.avi").is_file(),
+                    reason="real clips not present (../shared/data/real/dynamic-gestures)")
+def test_real_shrug_never_takes_the_face():
+    """2m_Clear/clip_4 (a shrug, "no gesture"): the person stands still at first, then lifts both forearms
+    (frames ~15-75) and lowers them. The face box (pixel columns 128-160, rows 36-78 of the 320 x 180
+    frame, hair to chin) was read by eye off a 4x enlarged frame 30 with a 20 px grid; it does not
+    move by more than a few pixels over the clip. The tracker before graded motion sat on the face on
+    frames 10-30 and 50-70."""
+    frames = read_video(REAL / "2m_Clear" / "clip_4.avi")
+    observations = segment_video(frames)
+    path = _pixel_path(observations, frames.shape[2], frames.shape[1])
+    face = ((128, 160), (36, 78))
+    assert not [k for k, p in path.items() if _inside(p, face)]
+    # while the forearms move, the tracker follows something (the moving arm)
+    assert np.mean([o.found for o in observations[20:75]]) >= 0.8
+
+
+@pytest.mark.skipif(not (REAL / "2m_Clear" / "clip_2.avi").is_file(),
+                    reason="real clips not present (../shared/data/real/dynamic-gestures)")
+def test_real_circle_leaves_the_hanging_arm():
+    """2m_Clear/clip_2 (clockwise circle with the left arm on screen's right): the other hand hangs still
+    beside the hip, in the box of pixel columns 85-115, rows 140-180 (read by eye off the frames). Once
+    the circling arm moves (frame ~15), the track must be on it, not on the still hand."""
+    frames = read_video(REAL / "2m_Clear" / "clip_2.avi")
+    observations = segment_video(frames)
+    path = _pixel_path(observations, frames.shape[2], frames.shape[1])
+    still_hand = ((85, 115), (140, 180))
+    late = [p for k, p in path.items() if k >= 25]
+    assert len(late) >= 0.8 * (len(frames) - 25)
+    assert np.mean([_inside(p, still_hand) for p in late]) <= 0.1
