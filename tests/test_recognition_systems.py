@@ -1,0 +1,89 @@
+"""System-level tests of the learned stages and the arm: fixed inputs, evaluated outputs, port sizes,
+the feedthrough each is meant to have, and agreement with the numpy cores they wrap."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from gest_drake.core.features import TAKE_FEATURES, TakeSums, angle_distribution, direction_distribution, frame_features
+from gest_drake.systems.recognition import GestureClassifier, VisuomotorMap
+
+SHAPE = (3, 12, 7)
+
+
+def _inputs(rng):
+    return dict(histogram=rng.random(36), v1_mt=rng.random(SHAPE), hand_state=np.array([1.0, 12.0, -7.0, 140.0]),
+                theta=rng.normal(0, 0.3, 6))
+
+
+def test_visuomotor_map_is_the_grnn_of_the_frame_features_clipped_to_the_limits(small_model):
+    lower, upper = np.full(6, -0.1), np.full(6, 0.1)
+    system = VisuomotorMap(small_model.grnn, "default", 120, SHAPE, lower, upper)
+    context = system.CreateDefaultContext()
+    assert [system.get_input_port(i).get_name() for i in range(4)] == ["histogram", "v1_mt", "hand_state", "theta"]
+    assert system.GetOutputPort("joint_angles").size() == 6
+    inputs = _inputs(np.random.default_rng(0))
+    for name, value in inputs.items():
+        port = system.GetInputPort(name)
+        port.FixValue(context, AbstractValue.Make(value) if name == "v1_mt" else value)
+    row = frame_features("default", inputs["histogram"], direction_distribution(inputs["v1_mt"]),
+                         inputs["hand_state"], inputs["theta"], 120)
+    expected = np.clip(small_model.grnn.predict(row[None])[0], lower, upper)
+    np.testing.assert_array_equal(system.GetOutputPort("joint_angles").Eval(context), expected)
+    assert all(system.HasDirectFeedthrough(i, 0) for i in range(4))
+
+
+def test_gesture_classifier_accumulates_the_take_like_the_core(small_model):
+    fps = 30.0
+    recogniser = small_model.recogniser
+    system = GestureClassifier(recogniser, (160, 120), SHAPE, fps)
+    assert system.GetOutputPort("pulses").size() == 25
+    assert system.GetOutputPort("take_features").size() == TAKE_FEATURES["default"]
+    assert system.GetOutputPort("gesture").size() == 3
+    assert not any(system.HasDirectFeedthrough(i, o) for i in range(3) for o in range(3))
+    context = system.CreateDefaultContext()
+    rng = np.random.default_rng(1)
+    inputs = _inputs(rng)
+    system.GetInputPort("hand_state").FixValue(context, inputs["hand_state"])
+    system.GetInputPort("v1_mt").FixValue(context, AbstractValue.Make(inputs["v1_mt"]))
+    system.GetInputPort("histogram").FixValue(context, inputs["histogram"])
+    frames = 6
+    Simulator(system, context).AdvanceTo((frames - 1 + 0.5) / fps)  # updates at (k + 0.3) / fps, k = 0..5
+    # The same six frames through the cores.
+    snn, state, sums = recogniser.snn, recogniser.snn.initial_state(), TakeSums.empty()
+    for _ in range(frames):
+        state, pulses = snn.step(state, inputs["hand_state"][1:3], True, (160, 120), snn.weights_)
+        sums = sums.add(inputs["hand_state"], direction_distribution(inputs["v1_mt"]),
+                        angle_distribution(inputs["histogram"]), pulses, 120, fps)
+    np.testing.assert_array_equal(system.GetOutputPort("pulses").Eval(context), state.pulses)
+    np.testing.assert_allclose(system.GetOutputPort("take_features").Eval(context), sums.features("default"))
+    verdict = recogniser.classify(sums.features("default"))
+    np.testing.assert_allclose(system.GetOutputPort("gesture").Eval(context),
+                               [verdict.gesture, verdict.node, verdict.distance])
+
+
+def test_arm_follows_its_joint_positions_in_scene_graph():
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.robot.kinematics import load_arm_chain
+    from gest_drake.systems.arm import add_arm
+
+    q = np.array([0.5, 0.3, -0.2, 1.1, 0.4, -0.3])
+    builder = DiagramBuilder()
+    source = builder.AddSystem(ConstantVectorSource(q))
+    arm = add_arm(builder, source.get_output_port())
+    builder.ExportOutput(arm.scene_graph.get_query_output_port(), "query")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    query = diagram.GetOutputPort("query").Eval(context)
+    inspector = query.inspector()
+    plant = arm.plant
+    tool = plant.GetBodyByName("tool")
+    frame_id = plant.GetBodyFrameIdOrThrow(tool.index())
+    X_WT = query.GetPoseInWorld(frame_id)
+    p_TE = plant.GetFrameByName("end_effector").GetFixedPoseInBodyFrame().translation()
+    np.testing.assert_allclose(X_WT.multiply(p_TE), forward_kinematics(load_arm_chain(), q), atol=1e-12)
+    assert inspector.num_geometries() > 5
