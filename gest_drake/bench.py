@@ -198,12 +198,44 @@ def bench_planning(frames=(30, 90)) -> list[BenchRow]:
     return rows
 
 
+def bench_imitation() -> list[BenchRow]:
+    """GRNN prediction per frame at the default dataset's size (5,239 training frames x 53 features),
+    and the whole imitation diagram's real-time factor at 30 fps (video seconds per wall second) on the
+    validation takes of a small rendered dataset, without and with Meshcat recording."""
+    from gest_drake.core.grnn import GRNN
+    from gest_drake.demonstrator.dataset import write_dataset
+    from gest_drake.imitation import imitate, new_meshcat
+    from gest_drake.training import dataset_takes, train_model
+
+    rng = np.random.default_rng(0)
+    grnn = GRNN(sigma=1.0).fit(rng.random((5239, 53)), rng.random((5239, 6)))
+    rows_one = rng.random((1, 53))
+    per_frame = _best_of(lambda: [grnn.predict(rows_one) for _ in range(200)], 3) / 200
+    rows = [BenchRow("imitation", "GRNN predict, one frame (5239 x 53 training rows)", 1000 * per_frame, "ms/frame")]
+    with tempfile.TemporaryDirectory(prefix="gest-drake-bench-") as folder:
+        dataset = os.path.join(folder, "dataset")
+        write_dataset(dataset, per_gesture=2, train_per_gesture=1, progress=False)
+        model, _ = train_model(dataset, os.path.join(folder, "model"), progress=False)
+        videos = dataset_takes(dataset, "validation").video_paths()
+        from gest_drake.video import read_video
+
+        seconds_of_video = sum(len(read_video(v)) for v in videos) / 30.0
+        for label, meshcat in (("no Meshcat", None), ("Meshcat recording", new_meshcat())):
+            wall = _best_of(lambda: [imitate(v, model, meshcat=meshcat) for v in videos], 2)
+            rows.append(BenchRow("imitation", f"imitation diagram (visuomotor, {label}), real-time factor at 30 fps",
+                                 seconds_of_video / wall, "x"))
+            if meshcat is not None:
+                meshcat.Delete()
+    return rows
+
+
 # Every suite is called with the CLI's --jobs; only the dataset suite runs in parallel, the others
 # measure one core on purpose (per-frame costs).
 SUITES = {
     "render": lambda jobs=None: bench_render(),
     "perception": lambda jobs=None: bench_perception(),
     "planning": lambda jobs=None: bench_planning(),
+    "imitation": lambda jobs=None: bench_imitation(),
     "dataset": lambda jobs=None: bench_dataset(jobs=jobs),
 }
 

@@ -11,7 +11,10 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
 from typing import Callable, Sequence
+
+import numpy as np
 
 from gest_drake import __version__
 from gest_drake.errors import GestDrakeError, InvalidArgument
@@ -33,7 +36,7 @@ are being built. After Nope et al.,
 clustering and imitative behavior generation for partner robots"."""
 
 EPILOG = """\
-coming next: evaluate, demo.
+coming next: demo.
 Run 'gest-drake COMMAND --help' for a command's options. Set GEST_DRAKE_DEBUG=1 to get a traceback
 instead of a one-line error."""
 
@@ -104,14 +107,14 @@ def _add_bench(subparsers) -> None:
                     "the simulated camera at 160x120 and 320x240), perception (ms per frame of each "
                     "perception stage and of the whole perception diagram at 160x120 and 320x240, beside "
                     "OpenCV's DIS and Farneback dense flow on the same frames), planning (SSGA-2 wall time at the "
-                    "paper's settings for T = 30 and 90, batch forward kinematics against the MultibodyPlant's) "
-                    "and dataset (writing the "
+                    "paper's settings for T = 30 and 90, batch forward kinematics against the MultibodyPlant's), "
+                    "imitation (GRNN prediction per frame, the imitation diagram's real-time factor) and dataset (writing the "
                     "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores). "
                     "Figures go to the README's benchmark table.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("suites", nargs="*", metavar="SUITE",
-                        default=["render", "perception", "planning", "dataset"],
-                        help="which suites to run: render, perception, planning, dataset")
+                        default=["render", "perception", "planning", "imitation", "dataset"],
+                        help="which suites to run: render, perception, planning, imitation, dataset")
     parser.add_argument("--jobs", type=int, metavar="N", default=None,
                         help="parallel jobs for the dataset suite (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
@@ -277,6 +280,67 @@ def _run_imitate(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# evaluate
+
+
+def _add_evaluate(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "evaluate", help="score imitation and recognition on a dataset's validation takes, beside the papers",
+        description="Every validation take of DATASET, both imitation modes (visuomotor, trajectory), both "
+                    "presets (MODEL_DIR's, and the other one trained here on the same training takes): the "
+                    "seed 000 Table 1 indicators of the end effector's path (and of the demonstrator's hand as "
+                    "the ceiling), an automated observer in place of the poll (the imitation rendered by the "
+                    "take's camera and recognised by the same perception and classifier: Tables 2 and 3), "
+                    "GRNN joint errors, recognition of the demonstrations (random motion should be "
+                    "unidentified) and SSGA-2 statistics. Writes REPORT_DIR/report.md, results.json and PNG "
+                    "plots, atomically. --jobs N gives the same results.json as --jobs 1.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("dataset", metavar="DATASET", help="a dataset folder (gest-drake dataset)")
+    parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
+    parser.add_argument("--out", required=True, metavar="REPORT_DIR", help="report folder to write")
+    parser.add_argument("--real", metavar="DIR", help="also classify the labelled real clips in DIR (labels.csv)")
+    parser.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (same results)")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of trackers, SOM and SSGA-2")
+    parser.add_argument("--ssga-budget", type=int, default=None, metavar="N",
+                        help="SSGA-2 evaluations per configuration (default: the paper's 1000)")
+    parser.add_argument("--no-observer", action="store_true", help="skip the automated observer (no rendering)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
+    parser.set_defaults(run=_run_evaluate, parser=parser)
+
+
+def _run_evaluate(args: argparse.Namespace) -> int:
+    from gest_drake.evaluation import evaluate
+
+    results = evaluate(args.dataset, args.model, args.out, real=args.real, jobs=args.jobs, seed=args.seed,
+                       progress=not args.quiet, ssga_budget=args.ssga_budget, observer=not args.no_observer)
+    if not args.quiet:
+        print(summary_lines(results, args.out))
+    return 0
+
+
+def summary_lines(results: dict, out) -> str:
+    """A few lines of what an evaluation found (printed by evaluate and demo)."""
+    lines = []
+    for preset in ("default", "paper"):
+        section = results["presets"][preset]
+        parts = [f"{preset:7s}: demonstrations recognised {100 * section['human_accuracy']:.0f}%"]
+        if section["random_unidentified"] is not None:
+            parts.append(f"random motion unidentified {100 * section['random_unidentified']:.0f}%")
+        for mode in ("visuomotor", "trajectory"):
+            table1 = section["modes"][mode]["table1"]
+            text = f"{mode} indicator mean {table1['mean']:.1f}" if table1["mean"] is not None else f"{mode}: n/a"
+            recognition = section["modes"][mode].get("observer_recognition")
+            if recognition:
+                text += f", observer recognises {np.mean(list(recognition.values())):.0f}%"
+            parts.append(text)
+        lines.append("; ".join(parts))
+    lines.append(f"paper: indicator mean {results['paper']['mean']:.1f}, poll recognition "
+                 f"{sum(results['paper']['recognition'].values()) / 4:.1f}%")
+    lines.append(f"report: {Path(out) / 'report.md'}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------------------
 # figure
 
 
@@ -323,7 +387,8 @@ def _run_figure(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------------------------------
 
-_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_train, _add_imitate, _add_observe, _add_figure, _add_bench)
+_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_train, _add_imitate, _add_evaluate, _add_observe, _add_figure,
+                                   _add_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -236,10 +236,10 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
         (width, height), fps, count = (source.width, source.height), source.fps, source.num_frames
     stages = add_perception(builder, image_port, width, height, fps, seed=seed)
     neuron_shape = stages.neurons.GetOutputPort("mst").Allocate().get_value().shape
-    # Limits come from the arm model itself (a bare plant, not yet in the diagram).
-    from gest_drake.robot.kinematics import build_arm_plant
+    # Limits come from the arm model itself (the cached bare plant; the diagram's own is built below).
+    from gest_drake.robot.kinematics import shared_arm_plant
 
-    lower, upper = joint_limits(build_arm_plant(X_WB)[0])
+    lower, upper = joint_limits(shared_arm_plant(X_WB)[0])
     visuomotor = builder.AddNamedSystem("visuomotor_map", VisuomotorMap(model.grnn, model.preset, height, neuron_shape,
                                                                          lower, upper))
     builder.Connect(stages.history.GetOutputPort("histogram"), visuomotor.GetInputPort("histogram"))

@@ -1,0 +1,463 @@
+"""``gest-drake evaluate``: every validation take, both imitation modes, both presets, beside the papers.
+
+For each validation take of a dataset (gestures 1-4 and random motion):
+
+1. Perception runs once on the take's video (it does not depend on the preset).
+2. Per preset (the given model's, and the other one trained here on the same training takes): the
+   GRNN's joint angles per frame (per-joint RMSE against the demonstrator's truth) and the SNN + SOM
+   verdict (recognition of the human demonstration; random motion should come out "unidentified").
+3. Per preset and mode, the robot's imitation: ``visuomotor`` (the GRNN's joint angles) and
+   ``trajectory`` (SSGA-2 on the retargeted hand path, seeded from the knowledge database of the SOM
+   node, Drake IK and the GRNN). The end effector's path as the take's camera sees it is scored by the
+   indicator of the gesture performed (seed 000 Table 1); the demonstrator's own hand is the ceiling.
+4. The automated observer (in place of seed 000's poll): the robot's imitation rendered by the take's
+   camera in the take's room (gest_drake.demonstrator.robot_scene), run back through the same
+   perception and the same preset's classifier; Table 2 (confusion with an "unidentified" column) and
+   Table 3 (share recognised as the gesture performed).
+
+The numbers come from the same numpy cores the Drake systems wrap, called directly (no simulator) so
+that hundreds of imitations fit in minutes; tests check the two paths agree. Work is spread over
+``jobs`` processes and gives exactly the serial result: perception and rendering are per take; SSGA-2
+runs per SOM node, each node's takes in dataset order, so each node's knowledge database history is
+the same whatever the number of jobs.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import functools
+import json
+import multiprocessing
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gest_drake.errors import InvalidArgument
+
+PRESETS = ("default", "paper")
+MODES = ("visuomotor", "trajectory")
+GESTURES = (1, 2, 3, 4)
+GESTURE_NAMES = {1: "greeting", 2: "fanning", 3: "rotating", 4: "closer_away"}
+# Radius (m) of the sphere whose apparent area stands for the robot's "hand size" over time (the
+# closer/away indicator needs a size; its R^2 does not depend on the radius).
+END_EFFECTOR_RADIUS_M = 0.05
+
+
+# ------------------------------------------------------------------------------------------- workers
+
+def _ignore_interrupts() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@functools.lru_cache(maxsize=4)
+def _model(folder: str):
+    from gest_drake.model import GestureModel
+
+    return GestureModel.load(folder)
+
+
+@functools.lru_cache(maxsize=2)
+def _chain():
+    from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
+
+    return load_arm_chain(default_robot_base())
+
+
+def _retarget(observation: dict) -> np.ndarray:
+    from gest_drake.core.retarget import retarget_hand_path
+    from gest_drake.robot.kinematics import default_robot_base
+
+    found = np.asarray(observation["found"], bool)
+    return retarget_hand_path(observation["centroid"], np.where(found, observation["area"], 1.0), found,
+                              observation["image_size"], default_robot_base()).targets_world
+
+
+def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, budget: int | None,
+                     seed: int) -> list[dict]:
+    """SSGA-2 for the takes of one SOM node, in order, through that node's knowledge database rows."""
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.core.ssga import SSGA2Config, ssga2
+    from gest_drake.imitation import _resample
+    from gest_drake.knowledge import KnowledgeBase
+    from gest_drake.robot.ik import solve_path_ik
+
+    chain = _chain()
+    lower, upper = chain.position_lower, chain.position_upper
+    config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
+    results = []
+    with KnowledgeBase(knowledge_path, clock=lambda: 0.0) as knowledge:
+        for job in jobs:
+            targets, grnn_q = job["targets"], job["grnn_q"]
+            seeds, seeded = [], False
+            if job["gesture"]:
+                stored = knowledge.best(job["node"])
+                if stored is not None:
+                    seeds.append(np.clip(_resample(stored.trajectory, len(targets)), lower, upper))
+                    seeded = True
+            ik = job.get("ik")
+            if ik is None:
+                ik = solve_path_ik(targets).q
+            seeds += [ik, np.clip(grnn_q, lower, upper)]
+            started = time.perf_counter()
+            result = ssga2(targets, lambda q: forward_kinematics(chain, q), lower, upper, seeds=seeds,
+                           config=config, seed=seed)
+            elapsed = time.perf_counter() - started
+            if job["gesture"]:
+                knowledge.offer(job["node"], job["gesture"], result.best, result.best_cost)
+                knowledge.record_trial(job["node"], job["gesture"], result.evaluations, result.best_cost_curve,
+                                       result.best_cost, seeded)
+            results.append(dict(index=job["index"], q=result.best, best_cost=result.best_cost, f_p=result.f_p,
+                                f_d=result.f_d, evaluations=result.evaluations, curve=result.best_cost_curve,
+                                seeded=seeded, seconds=elapsed, ik=ik))
+    return results
+
+
+def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, seed: int) -> list[int]:
+    """The automated observer: the imitation rendered by the take's camera, observed, classified by
+    each model."""
+    from gest_drake.demonstrator.robot_scene import render_imitation
+    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.observe import observe_frames
+
+    spec = TakeSpec.from_json(spec_json)
+    rendered = render_imitation(spec, trajectory)
+    observation = observe_frames(rendered.frames, spec.fps, seed=seed)
+    return [int(_model(folder).classify(observation).gesture) for folder in model_folders]
+
+
+# ------------------------------------------------------------------------------------------- helpers
+
+def _camera(spec):
+    from gest_drake.imitation import demonstrator_camera
+
+    return demonstrator_camera(spec.width, spec.height, spec)
+
+
+def _end_effector_view(spec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T x 2 image-frame path, T apparent areas in px) of the end effector seen by the take's camera."""
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.imitation import project_to_camera
+
+    X_WC, K = _camera(spec)
+    world = forward_kinematics(_chain(), q)
+    path = project_to_camera(world, X_WC, K, spec.width, spec.height)
+    X_CW = X_WC.inverse()
+    depth = (world @ X_CW.rotation().matrix().T + X_CW.translation())[:, 2]
+    area = np.pi * (K[0, 0] * END_EFFECTOR_RADIUS_M / np.maximum(depth, 1e-3)) ** 2
+    return path, area
+
+
+def _score(gesture: int, path: np.ndarray, size: np.ndarray, fps: float) -> float:
+    from gest_drake.core.metrics import indicator
+
+    try:
+        return float(indicator(gesture, path, size, np.arange(len(path)) / fps))
+    except InvalidArgument:
+        return 0.0
+
+
+class _Pool:
+    """A process pool (spawn) when jobs > 1, else direct calls; results in submission order."""
+
+    def __init__(self, jobs: int):
+        self.jobs = jobs
+        self._executor = None
+        if jobs > 1:
+            context = multiprocessing.get_context("spawn")
+            self._executor = concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                                                    initializer=_ignore_interrupts)
+
+    def map(self, function, argument_lists: list[tuple], progress: bool, desc: str, unit: str) -> list:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(argument_lists), desc=desc, unit=unit, disable=not progress, file=sys.stderr)
+        try:
+            if self._executor is None:
+                out = []
+                for arguments in argument_lists:
+                    out.append(function(*arguments))
+                    bar.update()
+                return out
+            futures = [self._executor.submit(function, *arguments) for arguments in argument_lists]
+            for future in concurrent.futures.as_completed(futures):
+                future.result()
+                bar.update()
+            return [future.result() for future in futures]
+        finally:
+            bar.close()
+
+    def close(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=True, cancel_futures=True)
+
+
+# ------------------------------------------------------------------------------------------- main
+
+def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
+             real: os.PathLike | str | None = None, jobs: int = 1, seed: int = 0, progress: bool = True,
+             ssga_budget: int | None = None, observer: bool = True) -> dict:
+    """Evaluates a model on a dataset's validation takes and writes the report folder (atomically).
+
+    Args:
+        dataset: a dataset folder (``gest-drake dataset``).
+        model_dir: a model folder (``gest-drake train``); the other preset is trained here on the same
+            training takes and saved in ``out_dir/models/``.
+        out_dir: the report folder: report.md, results.json, PNG plots (replaced as a whole).
+        real: a folder of labelled real clips (``labels.csv``: path, motion, gesture), classified and
+            imitated and reported apart.
+        jobs: worker processes (the results do not depend on it).
+        seed: seed of the trackers, the SOM of the other preset and SSGA-2.
+        progress: progress bars on stderr.
+        ssga_budget: SSGA-2 evaluations per configuration (default: the paper's 1000 T).
+        observer: run the automated observer (rendering every imitation).
+
+    Returns:
+        The results (also in results.json).
+    """
+    from gest_drake.core.metrics import (PAPER_MEAN, PAPER_RECOGNITION, PAPER_TABLE1, confusion_table,
+                                         recognition_rates)
+    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.model import GestureModel
+    from gest_drake.observe import observe_videos
+    from gest_drake.store import atomic_directory, load_npz
+    from gest_drake.training import dataset_takes, train_model
+
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
+    if ssga_budget is not None and (not isinstance(ssga_budget, int) or ssga_budget < 1):
+        raise InvalidArgument("ssga_budget", f"must be a positive integer, not {ssga_budget!r}")
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InvalidArgument("out", f"{out_dir} exists and is not a folder")
+    if not out_dir.resolve().parent.is_dir():
+        raise InvalidArgument("out", f"names a folder inside one that does not exist: {out_dir.parent}")
+    started_all = time.perf_counter()
+    given = GestureModel.load(model_dir)
+    validation = dataset_takes(dataset, "validation", gestures_only=False)
+    dataset = Path(dataset)
+    pool = _Pool(jobs)
+    timings = {}
+    try:
+        with atomic_directory(out_dir) as report:
+            models_dir = report / "models"
+            models_dir.mkdir()
+            # -- models of both presets
+            started = time.perf_counter()
+            folders = {given.preset: str(Path(model_dir).resolve())}
+            other = "paper" if given.preset == "default" else "default"
+            train_takes = dataset_takes(dataset, "train")
+            train_obs = observe_videos(train_takes.video_paths(), seed=seed, jobs=jobs, progress=progress,
+                                       desc="observing training takes")
+            train_model(dataset, models_dir / other, preset=other, seed=seed, progress=False, observations=train_obs)
+            folders[other] = str((models_dir / other).resolve())
+            timings["train_other_preset_s"] = time.perf_counter() - started
+            # -- perception of every validation take
+            started = time.perf_counter()
+            observations = observe_videos(validation.video_paths(), seed=seed, jobs=jobs, progress=progress,
+                                          desc="observing validation takes")
+            timings["observe_s"] = time.perf_counter() - started
+            entries = validation.entries
+            labels = np.array(validation.labels)
+            truths = [load_npz(dataset / entry["truth"]) for entry in entries]
+            specs = [TakeSpec.from_json(entry["demonstrator"]) for entry in entries]
+            targets = [_retarget(o) for o in observations]
+            timings["jobs"] = jobs
+            model_names = {given.preset: str(Path(model_dir).resolve()), other: f"models/{other} (in the report)"}
+            results: dict = dict(dataset=str(dataset.resolve()), model=model_names, seed=seed,
+                                 ssga_budget_per_configuration=ssga_budget or 1000, takes=[e["id"] for e in entries],
+                                 labels=labels.tolist(), presets={})
+            ceiling = {g: [] for g in GESTURES}
+            for k, entry in enumerate(entries):
+                if labels[k]:
+                    truth = truths[k]
+                    ceiling[labels[k]].append(_score(labels[k], truth["hand_px"], truth["hand_area_px"],
+                                                     float(truth["fps"])))
+            results["demonstrator_ceiling"] = {GESTURE_NAMES[g]: _mean(v) for g, v in ceiling.items()}
+            results["demonstrator_ceiling"]["mean"] = _mean([_mean(v) for v in ceiling.values()])
+            ik_cache: dict[int, np.ndarray] = {}
+            for preset in PRESETS:
+                started = time.perf_counter()
+                model = _model(folders[preset])
+                section = results["presets"][preset] = {}
+                grnn_q = [model.joint_angles(o) for o in observations]
+                verdicts = [model.classify(o) for o in observations]
+                gesture_idx = [k for k in range(len(entries)) if labels[k]]
+                errors = np.vstack([grnn_q[k] - truths[k]["joint_angles"] for k in gesture_idx])
+                section["grnn_rmse_deg"] = np.degrees(np.sqrt((errors ** 2).mean(axis=0))).tolist()
+                predicted = np.array([v.gesture for v in verdicts])
+                human = confusion_table(labels[labels > 0], predicted[labels > 0])
+                section["human_confusion"] = human.tolist()
+                section["human_accuracy"] = float(np.trace(human[:, :4]) / max(human.sum(), 1))
+                random_idx = labels == 0
+                section["random_unidentified"] = (float(np.mean(predicted[random_idx] == 0))
+                                                  if random_idx.any() else None)
+                section["random_takes"] = int(random_idx.sum())
+                section["som_nodes"] = [v.node for v in verdicts]
+                section["predicted"] = predicted.tolist()
+                # -- imitations
+                chain = _chain()
+                trajectories = {"visuomotor": [np.clip(q, chain.position_lower, chain.position_upper)
+                                               for q in grnn_q]}
+                node_jobs: dict[int, list[dict]] = {}
+                for k, verdict in enumerate(verdicts):
+                    node = verdict.node if verdict.gesture else -1 - k  # unidentified: a chain of its own
+                    node_jobs.setdefault(node, []).append(dict(index=k, targets=targets[k], grnn_q=grnn_q[k],
+                                                               gesture=verdict.gesture, node=verdict.node,
+                                                               ik=ik_cache.get(k)))
+                knowledge = report / f"knowledge_{preset}.sqlite"
+                chains = list(node_jobs.values())
+                planned = pool.map(_plan_node_chain,
+                                   [(c, folders[preset], str(knowledge), ssga_budget, seed) for c in chains],
+                                   progress, f"SSGA-2 ({preset})", "node")
+                plans = {r["index"]: r for chain_results in planned for r in chain_results}
+                for k, plan in plans.items():
+                    ik_cache[k] = plan["ik"]
+                trajectories["trajectory"] = [plans[k]["q"] for k in range(len(entries))]
+                timings[f"ssga2_{preset}_s_per_take"] = _mean([p["seconds"] for p in plans.values()])
+                section["ssga2"] = dict(
+                    f_p_cm_mean=100 * _mean([p["f_p"] for p in plans.values()]),
+                    evaluations_mean=_mean([float(p["evaluations"][-1]) for p in plans.values()]),
+                    seeded_share=_mean([float(p["seeded"]) for p in plans.values()]),
+                    speedup=_fig8_speedup(plans, entries, verdicts))
+                section["fig8"] = _fig8_curves(plans, verdicts)
+                section["modes"] = {}
+                for mode in MODES:
+                    scores = {g: [] for g in GESTURES}
+                    per_take = []
+                    for k in range(len(entries)):
+                        path, size = _end_effector_view(specs[k], trajectories[mode][k])
+                        score = _score(labels[k], path, size, specs[k].fps) if labels[k] else None
+                        if labels[k]:
+                            scores[labels[k]].append(score)
+                        per_take.append(score)
+                    table1 = {GESTURE_NAMES[g]: _mean(v) for g, v in scores.items()}
+                    table1["mean"] = _mean([table1[GESTURE_NAMES[g]] for g in GESTURES])
+                    section["modes"][mode] = dict(table1=table1, indicator_per_take=per_take)
+                timings[f"{preset}_imitation_s"] = time.perf_counter() - started
+                section["_trajectories"] = trajectories
+            # -- the automated observer (both presets' classifiers see every imitation once rendered)
+            if observer:
+                started = time.perf_counter()
+                order = [(preset, mode) for preset in PRESETS for mode in MODES]
+                calls = [(entries[k]["demonstrator"], results["presets"][preset]["_trajectories"][mode][k],
+                          (folders[preset],), seed) for preset, mode in order for k in range(len(entries))
+                         if labels[k]]
+                seen = pool.map(_observe_imitation, calls, progress, "observer (rendering imitations)", "imitation")
+                cursor = 0
+                for preset, mode in order:
+                    idx = [k for k in range(len(entries)) if labels[k]]
+                    observed = np.array([seen[cursor + i][0] for i in range(len(idx))])
+                    cursor += len(idx)
+                    table2 = confusion_table(labels[idx], observed)
+                    section = results["presets"][preset]["modes"][mode]
+                    section["observer_confusion"] = table2.tolist()
+                    section["observer_recognition"] = dict(zip([GESTURE_NAMES[g] for g in GESTURES],
+                                                               recognition_rates(table2).tolist()))
+                    section["observer_predicted"] = observed.tolist()
+                timings["observer_s"] = time.perf_counter() - started
+            if real is not None:
+                started = time.perf_counter()
+                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress)
+                timings["real_s"] = time.perf_counter() - started
+            plot_trajectories = {preset: results["presets"][preset].pop("_trajectories") for preset in PRESETS}
+            results["paper"] = dict(table1={GESTURE_NAMES[g]: v for g, v in PAPER_TABLE1.items()}, mean=PAPER_MEAN,
+                                    recognition={GESTURE_NAMES[g]: v for g, v in PAPER_RECOGNITION.items()})
+            timings["total_s"] = time.perf_counter() - started_all
+            results_for_file = json.loads(json.dumps(results, default=_jsonable))
+            from gest_drake.report import write_report
+
+            write_report(report, results_for_file, truths, specs, plot_trajectories, folders, timings)
+            (report / "results.json").write_text(json.dumps(results_for_file, indent=2, sort_keys=True) + "\n")
+            (report / "timings.json").write_text(json.dumps(timings, indent=2) + "\n")
+    finally:
+        pool.close()
+    return results_for_file
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.bool_):
+        return bool(value)
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+def _mean(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return float(np.mean(values)) if values else None
+
+
+def _fig8_curves(plans: dict, verdicts) -> list[dict]:
+    """Best cost against evaluations of every trial of the three SOM nodes with the most trials."""
+    by_node: dict[int, list[int]] = {}
+    for k in sorted(plans):
+        if verdicts[k].gesture:
+            by_node.setdefault(verdicts[k].node, []).append(k)
+    busiest = sorted(by_node, key=lambda node: (-len(by_node[node]), node))[:3]
+    return [dict(node=node, gesture=int(verdicts[by_node[node][0]].gesture),
+                 trials=[dict(take=k, evaluations=plans[k]["evaluations"][::10].tolist(),
+                              best_cost=plans[k]["curve"][::10].tolist(), seeded=bool(plans[k]["seeded"]))
+                         for k in by_node[node]]) for node in busiest]
+
+
+def _fig8_speedup(plans: dict, entries, verdicts) -> dict:
+    """How much sooner seeded trials reach the final cost of their node's first trial (seed 001, Fig. 8):
+    per node, evaluations the first trial needed to reach its own final cost, against the evaluations the
+    later (seeded) trials need to reach it."""
+    ratios = []
+    by_node: dict[int, list[int]] = {}
+    for k in sorted(plans):
+        if verdicts[k].gesture:
+            by_node.setdefault(verdicts[k].node, []).append(k)
+    for node, ks in by_node.items():
+        if len(ks) < 2:
+            continue
+        first = plans[ks[0]]
+        goal = first["best_cost"]
+        needed_first = float(first["evaluations"][np.flatnonzero(first["curve"] <= goal)[0]])
+        for k in ks[1:]:
+            curve, evaluations = plans[k]["curve"], plans[k]["evaluations"]
+            reached = np.flatnonzero(curve <= goal)
+            needed = float(evaluations[reached[0]]) if reached.size else float("inf")
+            ratios.append(needed / needed_first)
+    finite = [r for r in ratios if np.isfinite(r)]
+    return dict(trials=len(ratios), reached_first_final=len(finite),
+                median_fraction_of_budget=float(np.median(finite)) if finite else None,
+                share_within_a_third=float(np.mean([r <= 1 / 3 for r in ratios])) if ratios else None)
+
+
+def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool) -> dict:
+    """Classifies and imitates (trajectory mode, paper budget not needed: visuomotor) labelled real clips."""
+    import csv
+
+    from gest_drake.observe import observe_videos
+
+    labels_file = folder / "labels.csv"
+    if not labels_file.is_file():
+        raise InvalidArgument("real", f"{folder} has no labels.csv (path, motion, gesture)")
+    with open(labels_file, newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    if not rows or not {"path", "gesture"} <= set(rows[0]):
+        raise InvalidArgument("real", f"{labels_file} must have columns path, motion, gesture")
+    paths = [folder / row["path"] for row in rows]
+    missing = [p for p in paths if not p.is_file()]
+    if missing:
+        raise InvalidArgument("real", f"{missing[0]} (listed in {labels_file}) does not exist")
+    observations = observe_videos(paths, seed=seed, jobs=jobs, progress=progress, desc="observing real clips")
+    out = dict(clips=[row["path"] for row in rows], motion=[row.get("motion", "") for row in rows],
+               labels=[int(row["gesture"]) if row["gesture"].strip() else 0 for row in rows],
+               found=[float(np.mean(o["found"])) for o in observations], presets={})
+    for preset, model_folder in folders.items():
+        model = _model(model_folder)
+        verdicts = [model.classify(o) for o in observations]
+        predicted = [v.gesture for v in verdicts]
+        labels = np.array(out["labels"])
+        out["presets"][preset] = dict(predicted=predicted,
+                                      correct=float(np.mean(np.array(predicted) == labels)))
+    return out
