@@ -29,14 +29,13 @@ Robot imitation of human arm gestures from monocular video, as a Drake systems d
 A person (here: a simulated demonstrator) performs one of four gestures -- greeting, fanning,
 rotating, closer/away -- in front of a camera. The pipeline segments the hand, measures its affine
 optical flow, feeds motion-tuned neurons and a motion history image, recognises the gesture (SNN +
-SOM), makes a simulated 6-DOF arm imitate it and scores the imitation. Today the simulated
-demonstrator and its datasets are in place; perception, recognition, imitation and evaluation
-are being built. After Nope et al.,
+SOM), makes a simulated 6-DOF arm imitate it (frame by frame with a GRNN, or as a trajectory planned
+by SSGA-2 from a knowledge database) and scores the imitation beside the papers' tables. After Nope et al.,
 "Bio-inspired system for gesture imitation applied in robotics", and Kubota et al., "Gesture
 clustering and imitative behavior generation for partner robots"."""
 
 EPILOG = """\
-coming next: demo.
+Start with 'gest-drake demo': dataset, training, evaluation and HTML recordings on built-in defaults.
 Run 'gest-drake COMMAND --help' for a command's options. Set GEST_DRAKE_DEBUG=1 to get a traceback
 instead of a one-line error."""
 
@@ -177,6 +176,41 @@ def _run_observe(args: argparse.Namespace) -> int:
         found = result["found"]
         print(f"{args.video}: {len(found)} frames, hand found on {found.mean():.0%}"
               + (f"; wrote {args.out}" if args.out else ""))
+    return 0
+
+
+# --------------------------------------------------------------------------------------------------
+# demo
+
+
+def _add_demo(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "demo", help="the whole job on built-in defaults: dataset, training, evaluation, HTML recordings",
+        description="Renders a small dataset of the simulated demonstrator (4 gestures x 6 takes and 4 takes "
+                    "of random motion), trains the default preset, evaluates both presets and both imitation "
+                    "modes with the automated observer (report.md beside the papers' tables), and records one "
+                    "trajectory-mode imitation per gesture to a self-contained HTML file. A few minutes on "
+                    "two cores; running it again reuses the dataset.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--out", default="gest-drake-demo", metavar="DIR", help="folder for everything")
+    parser.add_argument("--jobs", type=int, default=None, metavar="N", help="worker processes (default: all cores)")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of everything")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.set_defaults(run=_run_demo, parser=parser)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    from gest_drake.demo import run_demo
+
+    if args.jobs is not None and args.jobs < 1:
+        raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
+    demo = run_demo(args.out, jobs=args.jobs, seed=args.seed, progress=not args.quiet,
+                    log=(lambda *a: None) if args.quiet else (lambda text: print(text, file=sys.stderr)))
+    print(f"gest-drake demo finished in {demo.seconds:.0f} s")
+    print(summary_lines(demo.results, demo.report.parent))
+    for name, item in demo.html.items():
+        print(f"  {name:12s} take {item['take']}: recognised as {item['recognised']}; {item['html']}")
+    print("open the HTML files in a browser to watch the arm; the report has the tables and plots")
     return 0
 
 
@@ -387,7 +421,7 @@ def _run_figure(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------------------------------
 
-_COMMANDS: tuple[Callable, ...] = (_add_dataset, _add_train, _add_imitate, _add_evaluate, _add_observe, _add_figure,
+_COMMANDS: tuple[Callable, ...] = (_add_demo, _add_dataset, _add_train, _add_imitate, _add_evaluate, _add_observe, _add_figure,
                                    _add_bench)
 
 

@@ -213,10 +213,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
     histogram), grnn_joint_angles (6), joint_angles (6, what the arm shows), pulses (25),
     take_features, gesture (3).
     """
-    from pydrake.systems.primitives import TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from gest_drake.systems.arm import add_arm, joint_limits
+    from gest_drake.systems.arm import add_arm, add_trajectory_player, joint_limits
     from gest_drake.systems.recognition import GestureClassifier, VisuomotorMap
 
     if mode not in ("visuomotor", "trajectory"):
@@ -254,13 +251,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
     if mode == "visuomotor":
         joints_port = visuomotor.GetOutputPort("joint_angles")
     else:
-        q = np.asarray(trajectory, dtype=float)
-        times = np.arange(len(q)) / fps
-        # Zero-order hold: configuration k from t_k (one per video frame, as SSGA-2 plans them).
-        hold = PiecewisePolynomial.ZeroOrderHold(np.append(times, times[-1] + 1.0 / fps),
-                                                  np.vstack([q, q[-1:]]).T)
-        player = builder.AddNamedSystem("trajectory_player", TrajectorySource(hold))
-        joints_port = player.get_output_port()
+        joints_port = add_trajectory_player(builder, trajectory, fps).get_output_port()
     arm = add_arm(builder, joints_port, X_WB, meshcat, fps)
     for stage, port in PERCEPTION_OUTPUTS:
         builder.ExportOutput(getattr(stages, stage).GetOutputPort(port), port)

@@ -60,6 +60,12 @@ class FlowConfig:
     min_gradient: float = 1e-4
 
 
+# Central-difference stencil (up, left, centre, right, down) -> (I_y, I_x, I); dI/dy = -dI/drow (y up).
+_STENCIL = np.array([[0.5, 0, 0], [0, -0.5, 0], [0, 0, 1], [0, 0.5, 0], [-0.5, 0, 0]])
+_ROW_COLUMN_SIGN = np.array([[-1.0], [1.0]])  # [v, u] (y up) -> [row, column] displacement
+_TRANSLATION = np.array([0, 3])  # the translation parameters v0, u0 of theta
+
+
 def _pseudo_inverse(jac: np.ndarray, config: FlowConfig) -> np.ndarray | None:
     """(J^T J)^-1 J^T for the rows `jac` (n x k) of Eq. 1, or None when the system is degenerate."""
     normal = jac.T @ jac
@@ -91,8 +97,8 @@ def _refine_level(prev: np.ndarray, cur: np.ndarray, mask: np.ndarray, origin: t
         return None
     rows, cols = np.divmod(index, width)  # rows ascending
     # I_y, I_x (central differences; dI/dy = -dI/drow, y up) and I at the hand pixels, 3 x n.
-    stencil = prev.ravel()[index[:, None] + [-width, -1, 0, 1, width]]  # up, left, centre, right, down
-    samples = (stencil @ [[0.5, 0, 0], [0, -0.5, 0], [0, 0, 1], [0, 0.5, 0], [-0.5, 0, 0]]).T
+    stencil = prev.ravel().take(index[:, None] + np.array([-width, -1, 0, 1, width]))  # up, left, centre, ...
+    samples = (stencil @ _STENCIL).T
     # Coordinates normalised to [-1, 1] over the mask's bounding box keep the 6 x 6 system well conditioned.
     c_lo, c_hi, r_lo, r_hi = cols.min(), cols.max(), rows[0], rows[-1]
     c_mid, r_mid = 0.5 * (c_lo + c_hi), 0.5 * (r_lo + r_hi)
@@ -104,14 +110,12 @@ def _refine_level(prev: np.ndarray, cur: np.ndarray, mask: np.ndarray, origin: t
     xc, yc = c_mid + origin[0], origin[1] - r_mid
     # Eq. 1 rows [I_y, x I_y, y I_y, I_x, x I_x, y I_x] (normalised coordinates), as columns: 6 x n.
     jac = (samples[:2, None, :] * basis[None, :, :]).reshape(6, -1)
-    free = np.arange(6) if affine else np.array([0, 3])
-    jac = jac if affine else jac[free]
+    jac = jac if affine else jac[_TRANSLATION]
     solver = _pseudo_inverse(jac.T, config)
     if solver is None:
         return None
     # phi: theta in normalised coordinates, [v, u] = phi @ basis; signed: [row, column] displacement.
     phi = theta.reshape(2, 3) @ np.array([[1.0, 0.0, 0.0], [xc, scale, 0.0], [yc, 0.0, scale]])
-    sign = np.array([[-1.0], [1.0]])
     pixels = np.array([rows, cols], dtype=np.float64)
     # A pixel's displacement is at most sum(|phi|) per axis (|xi|, |eta| <= 1): room left in the crop.
     room_r, room_c = float(min(r_lo, height - 1 - r_hi)), float(min(c_lo, width - 1 - c_hi))
@@ -119,7 +123,7 @@ def _refine_level(prev: np.ndarray, cur: np.ndarray, mask: np.ndarray, origin: t
         coeffs = ndimage.spline_filter(cur.astype(np.float64), order=3, mode="mirror")
     tolerance = (config.tolerance_px if fine else config.coarse_tolerance_px) ** 2
     for _ in range(config.iterations):
-        where = pixels + (phi * sign) @ basis  # (row, column) in `cur` of each hand pixel
+        where = pixels + (phi * _ROW_COLUMN_SIGN) @ basis  # (row, column) in `cur` of each hand pixel
         if fine:
             warped = ndimage.map_coordinates(coeffs, where, order=3, prefilter=False, mode="mirror")
         else:
@@ -137,7 +141,10 @@ def _refine_level(prev: np.ndarray, cur: np.ndarray, mask: np.ndarray, origin: t
             if step is None:
                 return None
             step = step @ rhs[valid]
-        phi.reshape(-1)[free] += step
+        if affine:
+            phi += step.reshape(2, 3)
+        else:
+            phi[:, 0] += step
         if step @ step < tolerance:
             break
     theta = phi / [1.0, scale, scale]
@@ -237,6 +244,14 @@ def affine_flow_field(theta: np.ndarray, height: int, width: int) -> tuple[np.nd
     """
     v0, vx, vy, u0, ux, uy = np.asarray(theta, dtype=float)
     # Separable: x depends on the column only, y on the row only (one broadcast add, no meshgrid).
+    x, y = _pixel_axes(int(width), int(height))
+    return np.add.outer(uy * y, u0 + ux * x), np.add.outer(vy * y, v0 + vx * x)
+
+
+@functools.lru_cache(maxsize=8)
+def _pixel_axes(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """Image-frame x of every column and y of every row (read-only, cached per image size)."""
     x = pixel_to_image(np.arange(width), np.zeros(width), width, height)[:, 0]
     y = pixel_to_image(np.zeros(height), np.arange(height), width, height)[:, 1]
-    return np.add.outer(uy * y, u0 + ux * x), np.add.outer(vy * y, v0 + vx * x)
+    x.flags.writeable = y.flags.writeable = False
+    return x, y

@@ -310,19 +310,24 @@ def _interpolation(n_angles: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _Geometry:
-    """Per image size constants of the tracker (built once per size)."""
+    """Per image size constants of the tracker (built once per size).
+
+    The quadrature samples of a template are laid out flat, ray-major (``rays * radii`` columns), so one
+    gather, one matrix product and a few ufuncs on contiguous (N, rays * radii) arrays score a batch.
+    """
 
     r_min: float
     r_max: float
     pad: int
-    offsets: np.ndarray  # (rays, radii) flat offsets of the quadrature samples in the padded map
-    cell_start: np.ndarray  # (radii,) inner radius of each sample's radial cell, in cell widths
-    cell_inv: np.float32  # 1 / radial cell width
-    area: np.ndarray  # (radii,) area element of a sample (cell width x arc length at its radius)
+    offsets: np.ndarray  # (rays * radii,) flat offsets of the quadrature samples in the padded map
+    cell_radius: np.ndarray  # (8, rays * radii): radius genes -> radius on each sample's ray, in cell widths
+    cell_start: np.ndarray  # (rays * radii,) inner radius of each sample's radial cell, in cell widths
+    area: np.ndarray  # (rays * radii,) area element of a sample (cell width x arc length at its radius)
     lower: np.ndarray  # (10,) smallest gene values
     upper: np.ndarray  # (10,) largest gene values
     span: np.ndarray  # (10,) mutation step of each gene at the worst fitness
-    stride: np.ndarray  # (2,) flat index step of a column and a row in the padded map
+    stride: np.ndarray  # (2,) flat index step of a column and a row in the padded map (float64)
+    origin: float  # flat index of image pixel (0, 0) in the padded map
 
 
 _NEIGHBOURS = np.ones((3, 3), np.uint8)  # 8-neighbourhood of a pixel
@@ -363,6 +368,10 @@ class HandTracker:
         self._outline_interp = _interpolation(_OUTLINE_VERTICES)
         self._outline_dir = np.stack([np.cos(outline), -np.sin(outline)], axis=1)
         self._motion_kernel = np.ones((c.motion_dilate, c.motion_dilate), np.uint8) if c.motion_dilate > 1 else None
+        # graded motion of every grey-level difference 0..255 (float32, the arithmetic of the docstring)
+        grade = np.arange(256, dtype=np.float32) - np.float32(c.motion_threshold)
+        grade *= np.float32(1.0 / (c.motion_full - c.motion_threshold))
+        self._motion_grade = np.clip(grade, 0.0, 1.0).reshape(1, 256)
         self._geometries: dict[tuple[int, int], _Geometry] = {}
 
     # ----- state -----
@@ -386,10 +395,12 @@ class HandTracker:
             lower = np.array([0.0, 0.0] + [r_min] * N_RADII_GENES)
             upper = np.array([width - 1.0, height - 1.0] + [r_max] * N_RADII_GENES)
             span = np.array([c.sigma_centre_frac * height] * 2 + [c.sigma_radius_frac * height] * N_RADII_GENES)
-            geo = _Geometry(r_min, r_max, pad, offsets, np.arange(c.n_radii, dtype=np.float32),
-                            np.float32(1.0 / step), (centres * step * (2 * np.pi / c.n_rays)).astype(np.float32),
-                            lower, upper, span,
-                            np.array([1, padded_width], np.intp))
+            area = centres * step * (2 * np.pi / c.n_rays)
+            geo = _Geometry(r_min, r_max, pad, offsets.ravel(),
+                            np.repeat(self._ray_interp / step, c.n_radii, axis=1).astype(np.float32),
+                            np.tile(np.arange(c.n_radii, dtype=np.float32), c.n_rays),
+                            np.tile(area, c.n_rays).astype(np.float32), lower, upper, span,
+                            np.array([1.0, padded_width]), float(pad * (padded_width + 1)))
             self._geometries[(height, width)] = geo
         return geo
 
@@ -400,14 +411,15 @@ class HandTracker:
         Samples sit at fixed integer offsets (rays x radii) from the rounded centre; a sample counts with
         its area element times the fraction of its radial cell inside the template's radius on its ray.
         """
-        centre = np.rint(genes[:, :2]).astype(np.intp) @ geo.stride + geo.pad * (geo.stride[1] + 1)
-        samples = fmap_flat[centre[:, None, None] + geo.offsets]  # (N, rays, radii) float32
-        radius = (genes[:, 2:] @ self._ray_interp).astype(np.float32) * geo.cell_inv  # (N, rays), in cells
-        weight = radius[:, :, None] - geo.cell_start  # cell_start in cells too
+        centre = (np.rint(genes[:, :2]) @ geo.stride + geo.origin).astype(np.intp)  # exact: small integers
+        samples = fmap_flat.take(centre[:, None] + geo.offsets)  # (N, rays * radii) float32
+        # float32 throughout: OpenBLAS threads a float64 matrix-vector product of this size (20 x slower)
+        weight = genes[:, 2:].astype(np.float32) @ geo.cell_radius  # radius on each sample's ray, in cells
+        weight -= geo.cell_start
         np.maximum(weight, 0.0, out=weight)  # ufuncs with out: np.clip's wrapper costs more than the work
         np.minimum(weight, 1.0, out=weight)
         weight *= samples
-        return weight.sum(axis=1) @ geo.area
+        return weight @ geo.area
 
     def _outline(self, genes: np.ndarray, margin: float) -> np.ndarray:
         """(32, 2) column/row vertices of the template (10,) with ``margin`` pixels added to its radii."""
@@ -448,13 +460,13 @@ class HandTracker:
         if state.previous_grey is None:
             energy = np.zeros((height, width), np.float32)
         else:
-            moving = cv2.absdiff(grey, state.previous_grey).astype(np.float32)
-            moving -= np.float32(c.motion_threshold)
-            moving *= np.float32(1.0 / (c.motion_full - c.motion_threshold))
-            np.clip(moving, 0.0, 1.0, out=moving)
+            # The grading is non-decreasing, so dilating the uint8 difference and then grading it (a table)
+            # gives the same numbers as grading and then dilating, at a fraction of the cost.
+            difference = cv2.absdiff(grey, state.previous_grey)
             if self._motion_kernel is not None:
-                moving = cv2.dilate(moving, self._motion_kernel)
-            energy = np.maximum(state.motion_energy * np.float32(c.motion_decay), moving, dtype=np.float32)
+                difference = cv2.dilate(difference, self._motion_kernel)
+            energy = state.motion_energy * np.float32(c.motion_decay)
+            np.maximum(energy, cv2.LUT(difference, self._motion_grade), out=energy)
         # fmap = w - eta (1 - p), w = p (still + (1 - still) E) [x prior]
         fmap = energy * np.float32(1 - c.still_weight)
         fmap += np.float32(c.still_weight)
@@ -493,19 +505,20 @@ class HandTracker:
         noise *= geo.span
         keep_scale = 1.0 - c.sigma_min_factor
         for s in range(steps):
-            best = pop[np.argmax(fit)]
+            best = pop[fit.argmax()]
             parent = parents[s]
             children = np.where(cross[s], best, pop[parent])
             # adaptive mutation: step shrinks as the parent's fitness approaches the population's best
             f_lo, f_hi = fit.min(), fit.max()
             scale = c.sigma_min_factor + keep_scale * (f_hi - fit[parent]) / (f_hi - f_lo + 1e-9)
             children += noise[s] * scale[:, None]
-            _clip_genes(children, geo)
+            np.maximum(children, geo.lower, out=children)  # _clip_genes, inline
+            np.minimum(children, geo.upper, out=children)
             # delete least fitness: the batch replaces the `batch` least fit members
-            worst = np.argpartition(fit, batch)[:batch]
+            worst = fit.argpartition(batch)[:batch]
             pop[worst] = children
             fit[worst] = self._fitness(children, fmap_flat, geo)
-        best = pop[np.argmax(fit)].copy()
+        best = pop[fit.argmax()].copy()
 
         # 4. observation
         mask, rows, cols = self._hand_mask(best, prob, grey)
@@ -548,7 +561,7 @@ class HandTracker:
         if background.size:
             # Contrast to the background level, not the grey level itself, guides the filter: a lit hand is
             # brighter than the wall and its shaded rim darker, so only the contrast grows with hand-ness.
-            contrast = np.abs(grey_w - np.float32(np.median(background)), dtype=np.float32)
+            contrast = np.abs(grey_w - np.float32(_median_uint8(background)), dtype=np.float32)
             guide = np.minimum(contrast * np.float32(c.contrast_gain), 255).astype(np.uint8)
         else:
             contrast, guide = None, grey_w
@@ -606,18 +619,27 @@ def _guided_filter(guide: np.ndarray, source: np.ndarray, radius: int, eps: floa
     guide *= np.float32(1.0 / 255.0)
     size = (2 * radius + 1, 2 * radius + 1)
 
-    def box(x):
+    def box(x):  # channels are filtered independently: one call for a stack gives each one's numbers
         return cv2.boxFilter(x, cv2.CV_32F, size, borderType=cv2.BORDER_REFLECT)
 
-    mean_i, mean_p = box(guide), box(source)
-    a = box(guide * source)
+    mean_i, mean_p, mean_ip, mean_ii = cv2.split(box(cv2.merge([guide, source, guide * source, guide * guide])))
+    a = mean_ip
     a -= mean_i * mean_p
-    a /= box(guide * guide) - mean_i * mean_i + np.float32(eps)
+    a /= mean_ii - mean_i * mean_i + np.float32(eps)
     b = mean_p - a * mean_i
-    out = box(a)
+    mean_a, mean_b = cv2.split(box(cv2.merge([a, b])))
+    out = mean_a
     out *= guide
-    out += box(b)
+    out += mean_b
     return out
+
+
+def _median_uint8(values: np.ndarray) -> float:
+    """``np.median`` of a non-empty uint8 array, by its histogram (a counting sort: no float sort)."""
+    n = values.size
+    cumulative = np.bincount(values, minlength=256).cumsum()
+    low, high = cumulative.searchsorted(((n - 1) // 2 + 1, n // 2 + 1))
+    return 0.5 * float(low + high)
 
 
 def segment_video(frames, config: HandConfig | None = None, seed: int = 0,

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 import scipy.sparse
 
@@ -239,12 +240,11 @@ class ReceptiveFields:
         rows the box spans is searched (the CSC entries of those pixels are contiguous). Empty arrays and
         an empty crop when the mask is empty.
         """
-        rows = np.flatnonzero(mask.any(axis=1))
-        if rows.size == 0:
+        c0, r0, box_width, box_height = cv2.boundingRect(np.ascontiguousarray(mask).view(np.uint8))
+        if box_width == 0:
             empty = np.zeros(0, dtype=np.int64)
             return (slice(0, 0), slice(0, 0)), empty, empty
-        cols = np.flatnonzero(mask[rows[0] : rows[-1] + 1].any(axis=0))
-        r0, r1, c0, c1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+        r1, c1 = r0 + box_height, c0 + box_width
         a, b = self._col_ptr[r0 * self.width], self._col_ptr[r1 * self.width]
         pixel = self._entry_pixel[a:b]
         rf = self._entry_rf[a:b]
@@ -369,7 +369,7 @@ def neuron_responses(
     box_mask = mask[crop]
     uu = np.where(box_mask, u[crop], 0.0)
     vv = np.where(box_mask, v[crop], 0.0)
-    if not (np.all(np.isfinite(uu)) and np.all(np.isfinite(vv))):
+    if not (np.isfinite(uu).all() and np.isfinite(vv).all()):
         raise InvalidArgument("u", "and v must be finite on the mask pixels")
     gx, gy, valid = speed_gradient(uu, vv, box_mask)
     counts = np.bincount(rf, minlength=n).astype(float)

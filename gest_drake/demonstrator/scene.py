@@ -37,7 +37,7 @@ from gest_drake.systems.image_noise import ImageNoise
 HAND_LABEL, FACE_LABEL, OTHER_SKIN_LABEL, BODY_LABEL, ROOM_LABEL = 1, 2, 3, 4, 5
 
 
-def _label_of(name: str) -> int:
+def label_of_visual(name: str) -> int:
     role = name.split("::")[-1]
     if role == "hand":
         return HAND_LABEL
@@ -75,7 +75,7 @@ class DemonstratorDiagram:
     K: np.ndarray                  # camera intrinsics (3 x 3)
 
 
-def _renderer_params(spec: TakeSpec) -> RenderEngineVtkParams:
+def renderer_params(spec: TakeSpec) -> RenderEngineVtkParams:
     params = RenderEngineVtkParams()
     params.default_clear_color = list(spec.background_rgb)
     light = Rgba(*spec.light_rgb, 1.0)
@@ -105,29 +105,23 @@ def _demonstrator_plant(spec: TakeSpec, scene_graph: SceneGraph | None = None) -
     return plant
 
 
-def build_demonstrator_diagram(spec: TakeSpec) -> DemonstratorDiagram:
-    """Builds the demonstrator diagram of ``spec``; exported ports: ``color_image`` (ImageRgba8U, with
-    sensor noise), ``label_image`` and ``hand_only_label_image`` (ImageLabel16I), ``joint_angles`` (6)."""
-    builder = DiagramBuilder()
-    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
-    plant = _demonstrator_plant(spec, scene_graph)
-
-    scene_graph.AddRenderer(MAIN_RENDERER, MakeRenderEngineVtk(_renderer_params(spec)))
+def add_take_renderers(scene_graph: SceneGraph, source_id, spec: TakeSpec) -> None:
+    """Adds the take's VTK renderers (the lit room, and the hand-only one) and gives every perception
+    geometry of ``source_id`` its label (label_of_visual: hand, face, other skin, body, room)."""
+    scene_graph.AddRenderer(MAIN_RENDERER, MakeRenderEngineVtk(renderer_params(spec)))
     scene_graph.AddRenderer(HAND_ONLY_RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
     inspector = scene_graph.model_inspector()
-    source_id = plant.get_source_id()
     for geometry_id in inspector.GetAllGeometryIds(Role.kPerception):
         properties = PerceptionProperties(inspector.GetPerceptionProperties(geometry_id))
-        properties.UpdateProperty("label", "id", RenderLabel(_label_of(inspector.GetName(geometry_id))))
+        properties.UpdateProperty("label", "id", RenderLabel(label_of_visual(inspector.GetName(geometry_id))))
         # Perception roles cannot be replaced in place; removing and re-adding keeps the accepted renderers.
         scene_graph.RemoveRole(source_id, geometry_id, Role.kPerception)
         scene_graph.AssignRole(source_id, geometry_id, properties)
 
-    source = builder.AddNamedSystem("gesture_source", GestureJointSource(spec.gesture, spec.motion))
-    to_poses = builder.AddNamedSystem("joints_to_poses", MultibodyPositionToGeometryPose(plant))
-    builder.Connect(source.get_output_port(), to_poses.get_input_port())
-    builder.Connect(to_poses.get_output_port(), scene_graph.get_source_pose_port(source_id))
 
+def add_take_cameras(builder: DiagramBuilder, scene_graph: SceneGraph, spec: TakeSpec):
+    """Adds the take's camera (with its sensor noise, exported as ``color_image`` and ``label_image``)
+    and the hand-only camera (``hand_only_label_image``). Returns (X_WC, [camera, hand_camera])."""
     X_WC = camera_pose(spec)
     info = CameraInfo(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
     cameras = []
@@ -142,6 +136,24 @@ def build_demonstrator_diagram(spec: TakeSpec) -> DemonstratorDiagram:
     builder.ExportOutput(noise.get_output_port(), "color_image")
     builder.ExportOutput(cameras[0].label_image_output_port(), "label_image")
     builder.ExportOutput(cameras[1].label_image_output_port(), "hand_only_label_image")
+    return X_WC, cameras
+
+
+def build_demonstrator_diagram(spec: TakeSpec) -> DemonstratorDiagram:
+    """Builds the demonstrator diagram of ``spec``; exported ports: ``color_image`` (ImageRgba8U, with
+    sensor noise), ``label_image`` and ``hand_only_label_image`` (ImageLabel16I), ``joint_angles`` (6)."""
+    builder = DiagramBuilder()
+    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+    plant = _demonstrator_plant(spec, scene_graph)
+
+    add_take_renderers(scene_graph, plant.get_source_id(), spec)
+    source_id = plant.get_source_id()
+    source = builder.AddNamedSystem("gesture_source", GestureJointSource(spec.gesture, spec.motion))
+    to_poses = builder.AddNamedSystem("joints_to_poses", MultibodyPositionToGeometryPose(plant))
+    builder.Connect(source.get_output_port(), to_poses.get_input_port())
+    builder.Connect(to_poses.get_output_port(), scene_graph.get_source_pose_port(source_id))
+
+    X_WC, cameras = add_take_cameras(builder, scene_graph, spec)
     builder.ExportOutput(source.get_output_port(), "joint_angles")
     diagram = builder.Build()
     diagram.set_name("demonstrator")
@@ -158,7 +170,7 @@ class RenderedTake:
     truth: dict
 
 
-def _touches_border(mask: np.ndarray) -> bool:
+def touches_border(mask: np.ndarray) -> bool:
     return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
 
 
@@ -202,6 +214,37 @@ def kinematic_truth(spec: TakeSpec, built: DemonstratorDiagram | None = None) ->
     )
 
 
+def render_frames(diagram, times: np.ndarray, height: int, width: int) -> tuple[np.ndarray, dict]:
+    """Evaluates a take diagram's cameras (color_image, label_image, hand_only_label_image) at ``times``.
+
+    Returns:
+        (frames T x H x W x 3 uint8, hand truth): hand_mask (T x H x W bool, visible hand pixels),
+        hand_area_px (T), hand_visible_fraction (T, visible / unoccluded hand pixels) and
+        hand_fully_visible (T bool: not occluded and not cut by the image border).
+    """
+    context = diagram.CreateDefaultContext()
+    color_port = diagram.GetOutputPort("color_image")
+    label_port = diagram.GetOutputPort("label_image")
+    hand_only_port = diagram.GetOutputPort("hand_only_label_image")
+    T = len(times)
+    frames = np.empty((T, height, width, 3), np.uint8)
+    hand_mask = np.empty((T, height, width), bool)
+    unoccluded_area = np.empty(T, np.int64)
+    at_border = np.empty(T, bool)
+    for k, t in enumerate(times):
+        context.SetTime(float(t))
+        frames[k] = color_port.Eval(context).data[:, :, :3]
+        hand_mask[k] = label_port.Eval(context).data[:, :, 0] == HAND_LABEL
+        alone = hand_only_port.Eval(context).data[:, :, 0] == HAND_LABEL
+        unoccluded_area[k] = alone.sum()
+        at_border[k] = touches_border(alone)
+    area = hand_mask.sum(axis=(1, 2))
+    return frames, dict(
+        hand_mask=hand_mask, hand_area_px=area.astype(np.int64),
+        hand_visible_fraction=np.where(unoccluded_area > 0, area / np.maximum(unoccluded_area, 1), 0.0),
+        hand_fully_visible=(unoccluded_area > 0) & (area == unoccluded_area) & ~at_border)
+
+
 def render_take(spec: TakeSpec) -> RenderedTake:
     """Renders every frame of ``spec`` and computes its ground truth.
 
@@ -210,31 +253,7 @@ def render_take(spec: TakeSpec) -> RenderedTake:
     hand_fully_visible (T bool: not occluded and not cut by the image border).
     """
     built = build_demonstrator_diagram(spec)
-    diagram = built.diagram
-    context = diagram.CreateDefaultContext()
-    color_port = diagram.GetOutputPort("color_image")
-    label_port = diagram.GetOutputPort("label_image")
-    hand_only_port = diagram.GetOutputPort("hand_only_label_image")
-    times = spec.times
-    T, H, W = len(times), spec.height, spec.width
-    frames = np.empty((T, H, W, 3), np.uint8)
-    hand_mask = np.empty((T, H, W), bool)
-    unoccluded_area = np.empty(T, np.int64)
-    touches_border = np.empty(T, bool)
-    for k, t in enumerate(times):
-        context.SetTime(float(t))
-        frames[k] = color_port.Eval(context).data[:, :, :3]
-        hand_mask[k] = label_port.Eval(context).data[:, :, 0] == HAND_LABEL
-        alone = hand_only_port.Eval(context).data[:, :, 0] == HAND_LABEL
-        unoccluded_area[k] = alone.sum()
-        touches_border[k] = _touches_border(alone)
-
+    frames, hand = render_frames(built.diagram, spec.times, spec.height, spec.width)
     truth = kinematic_truth(spec, built)
-    area = hand_mask.sum(axis=(1, 2))
-    visible_fraction = np.where(unoccluded_area > 0, area / np.maximum(unoccluded_area, 1), 0.0)
-    truth.update(
-        hand_mask=hand_mask, hand_area_px=area.astype(np.int64),
-        hand_visible_fraction=visible_fraction.astype(np.float64),
-        hand_fully_visible=(unoccluded_area > 0) & (area == unoccluded_area) & ~touches_border,
-    )
+    truth.update(hand)
     return RenderedTake(spec, frames, truth)

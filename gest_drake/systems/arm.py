@@ -53,3 +53,16 @@ def add_arm(builder, joint_positions_port, X_WB=None, meshcat=None, fps: float =
 def joint_limits(plant: MultibodyPlant) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) joint position limits of the arm, radians."""
     return plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+
+
+def add_trajectory_player(builder, trajectory: np.ndarray, fps: float, name: str = "trajectory_player"):
+    """Adds a TrajectorySource playing ``trajectory`` (T x 6) one configuration per video frame:
+    configuration k from t_k = k / fps (zero-order hold; the last one holds after the end)."""
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    q = np.asarray(trajectory, dtype=float)
+    times = np.arange(len(q)) / fps
+    # A zero-order hold needs two breaks at least: the last configuration also spans one frame period.
+    hold = PiecewisePolynomial.ZeroOrderHold(np.append(times, times[-1] + 1.0 / fps), np.vstack([q, q[-1:]]).T)
+    return builder.AddNamedSystem(name, TrajectorySource(hold))

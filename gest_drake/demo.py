@@ -1,0 +1,75 @@
+"""``gest-drake demo``: the whole job on built-in defaults, in a few minutes.
+
+1. Render a small dataset of the simulated demonstrator (4 gestures x 6 takes, half to train, and a few
+   takes of random motion).
+2. Train the default preset (GRNN visuo-motor map, SNN + SOM classifier).
+3. Evaluate: both presets, both imitation modes, the automated observer; report.md with the tables
+   beside the papers', results.json, plots.
+4. Imitate one validation take of each gesture in trajectory mode (SSGA-2 seeded from the knowledge
+   database) and record each to a self-contained HTML file (Meshcat).
+
+Everything goes under one folder; a second run reuses the dataset (the dataset command resumes).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from gest_drake.errors import InvalidArgument
+
+DEMO_PER_GESTURE = 6
+DEMO_TRAIN_PER_GESTURE = 3
+DEMO_RANDOM = 4
+
+
+@dataclass
+class DemoResult:
+    out_dir: Path
+    report: Path
+    html: dict
+    results: dict
+    seconds: float
+
+
+def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = None, seed: int = 0,
+             progress: bool = True, log=print) -> DemoResult:
+    """Runs the demo into ``out_dir`` (see the module doc) and returns where everything is."""
+    from gest_drake.demonstrator.dataset import write_dataset
+    from gest_drake.evaluation import evaluate
+    from gest_drake.imitation import GESTURE_NAMES, imitate, new_meshcat
+    from gest_drake.knowledge import KnowledgeBase
+    from gest_drake.training import dataset_takes, train_model
+
+    jobs = jobs or os.cpu_count() or 1
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InvalidArgument("out", f"{out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    dataset, model_dir, report, html_dir = out / "dataset", out / "model", out / "report", out / "html"
+    log(f"[1/4] rendering the demo dataset into {dataset} ({4 * DEMO_PER_GESTURE + DEMO_RANDOM} takes)")
+    write_dataset(dataset, per_gesture=DEMO_PER_GESTURE, train_per_gesture=DEMO_TRAIN_PER_GESTURE,
+                  random=DEMO_RANDOM, seed=seed, jobs=jobs, progress=progress)
+    log(f"[2/4] training the default preset into {model_dir}")
+    model, _ = train_model(dataset, model_dir, preset="default", jobs=jobs, seed=seed, progress=progress)
+    log(f"[3/4] evaluating both presets and both modes into {report}")
+    results = evaluate(dataset, model_dir, report, jobs=jobs, seed=seed, progress=progress)
+    log(f"[4/4] imitating one take of each gesture, recorded to {html_dir}")
+    html_dir.mkdir(exist_ok=True)
+    validation = dataset_takes(dataset, "validation")
+    recorded = {}
+    with KnowledgeBase(model_dir / "knowledge.sqlite") as knowledge:
+        for gesture in (1, 2, 3, 4):
+            k = validation.labels.index(gesture)
+            path = html_dir / f"{GESTURE_NAMES[gesture]}.html"
+            meshcat = new_meshcat()
+            result = imitate(validation.video_paths()[k], model, mode="trajectory", html=path, meshcat=meshcat,
+                             knowledge=knowledge, seed=seed, progress=progress)
+            recorded[GESTURE_NAMES[gesture]] = dict(html=str(path), take=validation.ids[k],
+                                                    recognised=result.gesture_name)
+    return DemoResult(out, report / "report.md", recorded, results, time.perf_counter() - started)
