@@ -186,7 +186,7 @@ def _run_observe(args: argparse.Namespace) -> int:
 def _add_demo(subparsers) -> None:
     parser = subparsers.add_parser(
         "demo", help="the whole job on built-in defaults: dataset, training, evaluation, HTML recordings",
-        description="Renders a small dataset of the simulated demonstrator (4 gestures x 6 takes and 4 takes "
+        description="Renders a small dataset of the simulated demonstrator (4 gestures x 8 takes and 4 takes "
                     "of random motion), trains the default preset, evaluates both presets and both imitation "
                     "modes with the automated observer (report.md beside the papers' tables), and records one "
                     "trajectory-mode imitation per gesture to a self-contained HTML file. A few minutes on "

@@ -1,6 +1,6 @@
 """``gest-drake demo``: the whole job on built-in defaults, in a few minutes.
 
-1. Render a small dataset of the simulated demonstrator (4 gestures x 6 takes, half to train, and a few
+1. Render a small dataset of the simulated demonstrator (4 gestures x 8 takes, half to train, and a few
    takes of random motion).
 2. Train the default preset (GRNN visuo-motor map, SNN + SOM classifier).
 3. Evaluate: both presets, both imitation modes, the automated observer; report.md with the tables
@@ -20,8 +20,8 @@ from pathlib import Path
 
 from gest_drake.errors import InvalidArgument
 
-DEMO_PER_GESTURE = 6
-DEMO_TRAIN_PER_GESTURE = 3
+DEMO_PER_GESTURE = 8
+DEMO_TRAIN_PER_GESTURE = 4
 DEMO_RANDOM = 4
 
 

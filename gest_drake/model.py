@@ -37,8 +37,15 @@ KNOWLEDGE_FILE = "knowledge.sqlite"
 # Sigma grid of the default preset's grouped cross-validation (features are standardised, so sigma is in
 # units of one feature's standard deviation; the paper's sigma = 1 is on it).
 SIGMA_GRID = (0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0)
-# SOM of the classifier (seed 001 sec. 2.2 gives no size; Fig. 5 shows at least 18 nodes): 6 x 6.
+# SOM of the classifier (seed 001 sec. 2.2 gives no size; Fig. 5 shows at least 18 nodes): 6 x 6 for the
+# papers' 48 training takes, smaller for fewer takes (som_side): with about one node per training take
+# every take sits on its own node, its distance is ~0 and the rejection threshold below collapses.
 SOM_ROWS, SOM_COLS = 6, 6
+
+
+def som_side(train_takes: int) -> int:
+    """Side of the square SOM for ``train_takes`` training takes: floor(sqrt(0.75 n)), from 2 to 6."""
+    return int(np.clip(np.floor(np.sqrt(0.75 * train_takes)), 2, SOM_ROWS))
 # "Unidentified" beyond 1.6 x the 95th percentile of the training takes' distances to their nodes. Chosen
 # on the default dataset's validation and random takes (factor 2: 97% gestures right, 35% of random
 # motions unidentified; 1.6: 96% and 70%; 1.4: 89% and 85%), so the reported figures are tuned on them.
@@ -153,11 +160,12 @@ class GestureModel:
         recogniser = GestureRecogniser(preset, snn, None)  # type: ignore[arg-type]
         model = cls(preset, grnn, recogniser)
         F = np.stack([model.take_features(o) for o in observations])
-        recogniser.som = SOMClassifier(rows=SOM_ROWS, cols=SOM_COLS, seed=seed, reject_factor=SOM_REJECT_FACTOR,
+        side = som_side(len(observations))
+        recogniser.som = SOMClassifier(rows=side, cols=side, seed=seed, reject_factor=SOM_REJECT_FACTOR,
                                        feature_weights=take_feature_weights(preset)).fit(F, np.asarray(labels, int))
         model.info = dict(info or {}, image_size=list(image_size), frames=int(len(X)), takes=len(observations),
                           grnn_sigma=float(sigma), grnn_cv_mse={str(k): float(v) for k, v in scores.items()},
-                          som=dict(rows=SOM_ROWS, cols=SOM_COLS, seed=int(seed)))
+                          som=dict(rows=side, cols=side, seed=int(seed)))
         return model
 
     # ---------------------------------------------------------------------------------------- files
