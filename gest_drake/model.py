@@ -15,7 +15,6 @@ clear error (gest_drake.errors.GestDrakeError naming the file).
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +27,7 @@ from gest_drake.core.grnn import GRNN, select_sigma
 from gest_drake.core.snn import SpikingGrid
 from gest_drake.core.som import SOMClassifier
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.store import atomic_directory, load_npz, save_npz_atomic, write_json_atomic
+from gest_drake.store import atomic_directory, load_npz, read_json_object, save_npz_atomic, write_json_atomic
 
 FORMAT = "gest-drake-model"
 FORMAT_VERSION = 1
@@ -210,12 +209,7 @@ def read_model_manifest(folder: Path) -> dict:
                              "`gest-drake train DATASET --out MODEL_DIR`")
     if not path.is_file():
         raise GestDrakeError(f"{folder} is not a gest-drake model folder ({MANIFEST} is missing)")
-    try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise GestDrakeError(f"{path} is corrupt ({error}); train the model again") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-        raise GestDrakeError(f"{path} is not a gest-drake model manifest")
+    manifest = read_json_object(path, FORMAT, "gest-drake model manifest", "; train the model again")
     version = manifest.get("format_version")
     if not isinstance(version, int) or version > FORMAT_VERSION:
         raise GestDrakeError(f"{folder} is a model of format version {version!r}, written by gest-drake "

@@ -171,3 +171,19 @@ def atomic_directory(final_dir: os.PathLike | str) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(temp, ignore_errors=True)
         raise
+
+
+def read_json_object(path: Path, fmt: str, what: str, fix: str = "") -> dict:
+    """Reads a gest-drake JSON file whose ``format`` field must be ``fmt``.
+
+    Raises:
+        GestDrakeError: naming ``path``: unreadable or corrupt JSON, or not a ``what``. ``fix`` is
+            appended to the corruption message (e.g. "; train the model again").
+    """
+    try:
+        value = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise GestDrakeError(f"{path} is corrupt ({error}){fix}") from None
+    if not isinstance(value, dict) or value.get("format") != fmt:
+        raise GestDrakeError(f"{path} is not a {what}")
+    return value

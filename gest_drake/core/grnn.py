@@ -82,7 +82,7 @@ def _as_finite_matrix(name: str, value, *, allow_1d: bool = False) -> np.ndarray
     return array
 
 
-def _check_positive(name: str, value) -> float:
+def check_positive(name: str, value) -> float:
     """``value`` as a finite positive float, else InvalidArgument."""
     try:
         number = float(value)
@@ -186,8 +186,8 @@ class GRNN:
         self.method = method
 
     def _check_params(self) -> tuple[float, float]:
-        sigma = _check_positive("sigma", self.sigma)
-        cutoff = _check_positive("cutoff", self.cutoff)
+        sigma = check_positive("sigma", self.sigma)
+        cutoff = check_positive("cutoff", self.cutoff)
         if self.method not in METHODS:
             raise InvalidArgument("method", f"must be one of {', '.join(METHODS)}, not {self.method!r}")
         return sigma, cutoff
@@ -356,7 +356,7 @@ def select_sigma(
     targets = targets.reshape(len(targets), -1)
     if len(targets) != len(features):
         raise InvalidArgument("Y", f"must have one row per row of X ({len(features)}), not {len(targets)}")
-    candidates = [_check_positive("sigmas", s) for s in np.atleast_1d(np.asarray(sigmas, dtype=object))]
+    candidates = [check_positive("sigmas", s) for s in np.atleast_1d(np.asarray(sigmas, dtype=object))]
     if not candidates:
         raise InvalidArgument("sigmas", "must hold at least one candidate")
     if len(np.asarray(groups)) != len(features):

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.distance import cdist
 
+from gest_drake.core.grnn import check_positive as _check_positive
 from gest_drake.errors import InvalidArgument
 
 # Label meaning "unidentified": far from every node that won a training sample (ours; gestures are 1-4,
@@ -35,16 +36,6 @@ def _check_int(name: str, value, minimum: int) -> int:
     if value < minimum:
         raise InvalidArgument(name, f"must be at least {minimum}, not {value}")
     return int(value)
-
-
-def _check_positive(name: str, value) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InvalidArgument(name, f"must be a number, not {value!r}") from None
-    if not np.isfinite(number) or number <= 0:
-        raise InvalidArgument(name, f"must be a finite number > 0, not {value!r}")
-    return number
 
 
 def _as_samples(name: str, value, dim: int) -> np.ndarray:

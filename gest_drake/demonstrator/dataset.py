@@ -32,7 +32,7 @@ from tqdm import tqdm
 from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
 from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.store import is_temp_path, load_npz, save_npz_atomic, write_json_atomic
+from gest_drake.store import is_temp_path, load_npz, read_json_object, save_npz_atomic, write_json_atomic
 from gest_drake.video import DEFAULT_CODEC, read_video, write_video
 
 FORMAT = "gest-drake-dataset"
@@ -424,12 +424,7 @@ def read_manifest(dataset_dir: os.PathLike | str) -> dict:
     path = Path(dataset_dir) / MANIFEST
     if not path.is_file():
         raise GestDrakeError(f"{dataset_dir} is not a gest-drake dataset: {path} does not exist")
-    try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise GestDrakeError(f"{path} is corrupt ({error})") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-        raise GestDrakeError(f"{path} is not a gest-drake dataset manifest")
+    manifest = read_json_object(path, FORMAT, "gest-drake dataset manifest")
     version = manifest.get("version")
     if not isinstance(version, int) or version > VERSION:
         raise GestDrakeError(f"{path} has format version {version!r}; this gest-drake reads up to {VERSION}: "
