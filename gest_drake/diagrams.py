@@ -238,7 +238,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
 
     lower, upper = joint_limits(shared_arm_plant(X_WB)[0])
     visuomotor = builder.AddNamedSystem("visuomotor_map", VisuomotorMap(model.grnn, model.preset, height, neuron_shape,
-                                                                         lower, upper))
+                                                                         lower, upper, fps))
     builder.Connect(stages.history.GetOutputPort("histogram"), visuomotor.GetInputPort("histogram"))
     builder.Connect(stages.neurons.GetOutputPort("v1_mt"), visuomotor.GetInputPort("v1_mt"))
     builder.Connect(stages.flow.GetOutputPort("theta"), visuomotor.GetInputPort("theta"))

@@ -69,11 +69,12 @@ def _chain():
 
 def _retarget(observation: dict) -> np.ndarray:
     from gest_drake.core.retarget import retarget_hand_path
+    from gest_drake.imitation import retarget_config
     from gest_drake.robot.kinematics import default_robot_base
 
     found = np.asarray(observation["found"], bool)
     return retarget_hand_path(observation["centroid"], np.where(found, observation["area"], 1.0), found,
-                              observation["image_size"], default_robot_base()).targets_world
+                              observation["image_size"], default_robot_base(), retarget_config()).targets_world
 
 
 def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, budget: int | None,
@@ -300,12 +301,13 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 section["predicted"] = predicted.tolist()
                 # -- imitations
                 chain = _chain()
-                trajectories = {"visuomotor": [np.clip(q, chain.position_lower, chain.position_upper)
-                                               for q in grnn_q]}
+                trajectories = {"visuomotor": [model.imitation_joint_angles(o, chain.position_lower, chain.position_upper)
+                                               for o in observations]}
                 node_jobs: dict[int, list[dict]] = {}
                 for k, verdict in enumerate(verdicts):
                     node = verdict.node if verdict.gesture else -1 - k  # unidentified: a chain of its own
-                    node_jobs.setdefault(node, []).append(dict(index=k, targets=targets[k], grnn_q=grnn_q[k],
+                    node_jobs.setdefault(node, []).append(dict(index=k, targets=targets[k],
+                                                               grnn_q=trajectories["visuomotor"][k],
                                                                gesture=verdict.gesture, node=verdict.node,
                                                                ik=ik_cache.get(k)))
                 knowledge = report / f"knowledge_{preset}.sqlite"

@@ -78,6 +78,19 @@ def demonstrator_camera(width: int, height: int, spec=None):
     return camera_pose(spec), intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
 
 
+def retarget_config():
+    """The retargeting of imitate and evaluate: measured from where the demonstrator's camera sees the
+    person's right shoulder (the nominal camera, whose shoulder is the robot's base), so the robot's hand
+    lands where the person's did, at the robot's scale (gest_drake.core.retarget)."""
+    from gest_drake.core.retarget import RetargetConfig
+    from gest_drake.robot.kinematics import default_robot_base
+
+    height = 120
+    X_WC, K = demonstrator_camera(160, height)
+    shoulder = project_to_camera(default_robot_base()[:3, 3][None], X_WC, K, 160, height)[0]
+    return RetargetConfig(shoulder_image=(float(shoulder[0] / height), float(shoulder[1] / height)))
+
+
 def project_to_camera(points_world: np.ndarray, X_WC, K: np.ndarray, width: int, height: int) -> np.ndarray:
     """World points (T x 3) -> image frame (T x 2, px) of the camera X_WC, K."""
     from gest_drake.core.camera import project
@@ -161,7 +174,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
 
     X_WB = default_robot_base()
     retargeted = retarget_hand_path(observation["centroid"], np.where(observation["found"], observation["area"], 1.0),
-                                    observation["found"], first.image_size, X_WB)
+                                    observation["found"], first.image_size, X_WB, retarget_config())
     chain = load_arm_chain(X_WB)
     gesture, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
     ssga_result, seeded = None, False

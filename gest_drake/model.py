@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake import __version__
-from gest_drake.core.features import check_preset, frame_features, take_feature_weights, take_features
+from gest_drake.core.features import (VISUOMOTOR_SMOOTHING, check_preset, frame_features, smooth_joint_angles,
+                                      take_feature_weights, take_features)
 from gest_drake.core.grnn import GRNN, select_sigma
 from gest_drake.core.snn import SpikingGrid
 from gest_drake.core.som import SOMClassifier
@@ -104,6 +105,12 @@ class GestureModel:
     def joint_angles(self, observation: dict) -> np.ndarray:
         """The GRNN's joint angles (T x 6) for every frame of an observation."""
         return self.grnn.predict(observation_frame_features(self.preset, observation))
+
+    def imitation_joint_angles(self, observation: dict, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """What the visuo-motor mode drives the arm with: the GRNN's joint angles clipped to the arm's
+        limits and smoothed over time (VISUOMOTOR_SMOOTHING of the preset), T x 6."""
+        raw = np.clip(self.joint_angles(observation), lower, upper)
+        return smooth_joint_angles(raw, VISUOMOTOR_SMOOTHING[self.preset])
 
     def pulses(self, observation: dict) -> np.ndarray:
         """The SNN's pulses (T x 25) over an observation."""

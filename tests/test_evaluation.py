@@ -59,7 +59,7 @@ def test_evaluation_imitates_like_the_diagram(small_dataset, small_model):
     observation = observe_video(video)
     result = imitate(video, small_model)
     chain = load_arm_chain()
-    direct = np.clip(small_model.joint_angles(observation), chain.position_lower, chain.position_upper)
+    direct = small_model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
     np.testing.assert_allclose(result.joint_trajectory, direct, rtol=0, atol=1e-12)
     verdict = small_model.classify(observation)
     assert (result.gesture or 0) == verdict.gesture and result.som_node == verdict.node

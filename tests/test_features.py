@@ -137,3 +137,15 @@ def test_rhythm_of_a_periodic_and_of_a_two_tone_motion():
     mixed[:, 2] = 20 * np.sin(2 * np.pi * 2.3 * t)
     rhythm = take_features("default", mixed, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), 120, fps)[RHYTHM]
     assert rhythm[N_BANDS] < 0.7 and np.sort(rhythm[:N_BANDS])[-2] > 0.25
+
+
+def test_smoothing_is_the_exponential_moving_average_by_hand():
+    from gest_drake.core.features import smooth_joint_angles
+
+    q = np.array([[0.0] * 6, [1.0] * 6, [1.0] * 6, [0.0] * 6])
+    y = smooth_joint_angles(q, 0.25)
+    # y0 = q0; y1 = 0.25; y2 = 0.25 + 0.75 * 0.25 = 0.4375; y3 = 0.75 * 0.4375 = 0.328125
+    np.testing.assert_allclose(y[:, 0], [0.0, 0.25, 0.4375, 0.328125])
+    np.testing.assert_array_equal(smooth_joint_angles(q, 1.0), q)
+    with pytest.raises(InvalidArgument, match="alpha"):
+        smooth_joint_angles(q, 0.0)

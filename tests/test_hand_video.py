@@ -146,3 +146,47 @@ def test_real_circle_leaves_the_hanging_arm():
     late = [p for k, p in path.items() if k >= 25]
     assert len(late) >= 0.8 * (len(frames) - 25)
     assert np.mean([_inside(p, still_hand) for p in late]) <= 0.1
+
+
+# Face boxes of the 20 real clips (pixel columns, rows of the 320 x 180 frame, hair to chin), read by eye off
+# frames 0, 45 and 90 of each clip enlarged 5x with a 10 px grid; each box is the union of the three faces
+# (the person sways and turns the head by up to ~15 px). 2m_Clear/clip_4's is the box of the shrug test.
+FACE_BOXES = {
+    "2m_Clear/clip_0": ((126, 152), (42, 78)),
+    "2m_Clear/clip_1": ((130, 158), (42, 78)),
+    "2m_Clear/clip_2": ((124, 154), (36, 74)),
+    "2m_Clear/clip_3": ((122, 150), (38, 74)),
+    "2m_Clear/clip_4": ((128, 160), (36, 78)),
+    "2m_Cluttered/clip_0": ((120, 154), (38, 76)),
+    "2m_Cluttered/clip_1": ((124, 154), (38, 76)),
+    "2m_Cluttered/clip_2": ((126, 155), (38, 76)),
+    "2m_Cluttered/clip_3": ((117, 155), (38, 76)),
+    "2m_Cluttered/clip_4": ((121, 153), (38, 76)),
+    "3m_Clear/clip_0": ((141, 161), (58, 82)),
+    "3m_Clear/clip_1": ((138, 158), (58, 82)),
+    "3m_Clear/clip_2": ((142, 160), (58, 82)),
+    "3m_Clear/clip_3": ((143, 166), (58, 82)),
+    "3m_Clear/clip_4": ((144, 167), (58, 82)),
+    "3m_Cluttered/clip_0": ((138, 160), (58, 82)),
+    "3m_Cluttered/clip_1": ((142, 160), (58, 82)),
+    "3m_Cluttered/clip_2": ((144, 163), (58, 82)),
+    "3m_Cluttered/clip_3": ((143, 162), (58, 82)),
+    "3m_Cluttered/clip_4": ((130, 164), (58, 82)),
+}
+# Known failures, kept visible (strict: the test reports when they are fixed). Both take the face while the
+# whole body sways in the clip's first frames, before the face prior has a face: in 3m_Cluttered the face
+# merges with the picture frame behind it into one skin blob that is not face-shaped; in 3m_Clear/clip_0 the
+# face is acquired on frame 2 and then held as a pausing hand would be.
+FACE_KNOWN_FAILURES = {"3m_Clear/clip_0", "3m_Cluttered/clip_0"}
+
+
+@pytest.mark.parametrize("clip", [
+    pytest.param(clip, marks=pytest.mark.xfail(strict=True, reason="face taken in the first frames"))
+    if clip in FACE_KNOWN_FAILURES else clip for clip in FACE_BOXES])
+def test_real_clip_never_takes_the_face(clip):
+    path = REAL / f"{clip}.avi"
+    if not path.is_file():
+        pytest.skip("real clips not present (../shared/data/real/dynamic-gestures)")
+    frames = read_video(path)
+    path_px = _pixel_path(segment_video(frames), frames.shape[2], frames.shape[1])
+    assert not [k for k, p in path_px.items() if _inside(p, FACE_BOXES[clip])]

@@ -20,21 +20,33 @@ def _inputs(rng):
                 theta=rng.normal(0, 0.3, 6))
 
 
-def test_visuomotor_map_is_the_grnn_of_the_frame_features_clipped_to_the_limits(small_model):
+def test_visuomotor_map_is_the_grnn_of_the_frame_features_clipped_and_smoothed(small_model):
+    from gest_drake.core.features import smooth_joint_angles
+
     lower, upper = np.full(6, -0.1), np.full(6, 0.1)
-    system = VisuomotorMap(small_model.grnn, "default", 120, SHAPE, lower, upper)
+    fps = 30.0
+    system = VisuomotorMap(small_model.grnn, "default", 120, SHAPE, lower, upper, fps, smoothing=0.3)
     context = system.CreateDefaultContext()
     assert [system.get_input_port(i).get_name() for i in range(4)] == ["histogram", "v1_mt", "hand_state", "theta"]
     assert system.GetOutputPort("joint_angles").size() == 6
-    inputs = _inputs(np.random.default_rng(0))
-    for name, value in inputs.items():
-        port = system.GetInputPort(name)
-        port.FixValue(context, AbstractValue.Make(value) if name == "v1_mt" else value)
-    row = frame_features("default", inputs["histogram"], direction_distribution(inputs["v1_mt"]),
-                         inputs["hand_state"], inputs["theta"], 120)
-    expected = np.clip(small_model.grnn.predict(row[None])[0], lower, upper)
-    np.testing.assert_array_equal(system.GetOutputPort("joint_angles").Eval(context), expected)
-    assert all(system.HasDirectFeedthrough(i, 0) for i in range(4))
+    rng = np.random.default_rng(0)
+    raws = []
+    simulator = Simulator(system, context)
+    for k in range(3):  # three frames of different inputs, each taken at (k + 0.25) / fps
+        inputs = _inputs(rng)
+        for name, value in inputs.items():
+            port = system.GetInputPort(name)
+            port.FixValue(context, AbstractValue.Make(value) if name == "v1_mt" else value)
+        row = frame_features("default", inputs["histogram"], direction_distribution(inputs["v1_mt"]),
+                             inputs["hand_state"], inputs["theta"], 120)
+        raws.append(np.clip(small_model.grnn.predict(row[None])[0], lower, upper))
+        np.testing.assert_array_equal(system.GetOutputPort("raw_joint_angles").Eval(context), raws[-1])
+        simulator.AdvanceTo((k + 0.5) / fps)
+    np.testing.assert_allclose(system.GetOutputPort("joint_angles").Eval(context),
+                               smooth_joint_angles(np.array(raws), 0.3)[-1], rtol=0, atol=1e-15)
+    raw, smoothed = system.GetOutputPort("raw_joint_angles"), system.GetOutputPort("joint_angles")
+    assert all(system.HasDirectFeedthrough(i, raw.get_index()) for i in range(4))
+    assert not any(system.HasDirectFeedthrough(i, smoothed.get_index()) for i in range(4))
 
 
 def test_gesture_classifier_accumulates_the_take_like_the_core(small_model):

@@ -98,3 +98,22 @@ def test_bad_input_is_refused():
         assert caught.value.argument == argument
     with pytest.raises(InvalidArgument, match="workspace_centre"):
         retarget_hand_path(**ok, config=RetargetConfig(workspace_centre=(0.0, -0.9, 0.0)))
+
+
+def test_shoulder_anchored_targets_are_measured_from_the_shoulder():
+    """With shoulder_image set, a hand seen 20 px right of and 10 px below the shoulder lands at
+    x = 20 m_px s, z = -10 m_px s from the robot's shoulder, whatever the rest of the path does."""
+    from gest_drake.core.retarget import RetargetConfig, retarget_hand_path
+
+    config = RetargetConfig(shoulder_image=(0.1, 0.2))
+    height = 120
+    shoulder = np.array([0.1, 0.2]) * height
+    T = 30
+    centroid = np.tile(shoulder + [20.0, -10.0], (T, 1))
+    centroid[T // 2:] += [15.0, 0.0]   # the second half moves further right
+    path = retarget_hand_path(centroid, np.full(T, 150.0), np.ones(T, bool), (160, height), None, config)
+    metres = config.scale * config.metres_per_pixel(height)
+    np.testing.assert_allclose(path.targets_base[0], [20 * metres, config.workspace_centre[1], -10 * metres])
+    np.testing.assert_allclose(path.targets_base[-1, 0], 35 * metres)
+    relative = retarget_hand_path(centroid, np.full(T, 150.0), np.ones(T, bool), (160, height), None, RetargetConfig())
+    assert not np.allclose(relative.targets_base[0], path.targets_base[0])

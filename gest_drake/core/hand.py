@@ -118,6 +118,19 @@ class HandConfig:
     rim_p: float = 0.05  # a contrasted pixel next to the mask joins it if its colour probability reaches this...
     rim_dark: int = 40  # ... or if it is this dark (grey): shaded skin, whose hue and saturation are noise
     rim_contrast: float = 20.0  # grey levels from the background level that make a pixel a rim candidate
+    # --- face prior (ours; seed 001 sec. 2.1 extracts the hand by colour alone, with a glove) ---
+    # Bare skin puts the face in the target colour, and on real video the face moves (the body sways, the
+    # head turns) as much as a hand, so motion cannot tell them apart. Its place can: the face is skin that
+    # stays put (a gesturing hand does not) and it is the top of the body. Persistence is a running mean of
+    # the colour probability; the face is the highest compact blob of persistent skin.
+    face_persistence_decay: float = 0.9  # share of the persistence kept per frame (memory of ~10 frames)
+    face_persistence: float = 0.5  # running mean colour probability of a persistent-skin pixel
+    face_min_area_frac: float = 0.002  # face blob area bounds, fractions of the image (3 m: ~0.004)
+    face_max_area_frac: float = 0.03  # (2 m face and neck: ~0.01)
+    face_aspect: tuple = (0.8, 3.0)  # height / width of a face (and neck) blob: upright, not a thin strip
+    face_fill: float = 0.5  # smallest share of its bounding box a face blob fills (face and neck: 0.6-0.85)
+    face_blob_fill: float = 0.3  # ... and any face candidate (furniture outlines at the frame's edge: ~0.2)
+    face_margin: int = 2  # pixels added around the face box
 
 
 def _circular_hue_distance(h: np.ndarray, centre: float) -> np.ndarray:
@@ -285,6 +298,8 @@ class TrackerState:
         last: the previous frame's observation (None before the first frame).
         frame_index: index of the next frame to process.
         best: (10,) the previous frame's best template (zeros before any).
+        skin_persistence: running mean of the colour probability (the face prior, see
+            ``HandConfig.face_persistence_decay``) at half resolution (None before the first frame).
     """
 
     population: np.ndarray
@@ -294,6 +309,7 @@ class TrackerState:
     last: HandObservation | None = None
     frame_index: int = 0
     best: np.ndarray = field(default_factory=lambda: np.zeros(CHROMOSOME_LENGTH))
+    skin_persistence: np.ndarray | None = None
 
 
 def _interpolation(n_angles: int) -> np.ndarray:
@@ -452,6 +468,16 @@ class HandTracker:
         # 1. colour
         hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
         prob8 = self.colour.backproject_hsv(hsv)
+        # 1b. face prior: the face box is no target colour (prob8 is this frame's own array)
+        persistence = self._skin_persistence(prob8, state.skin_persistence)
+        face = self._face_box(persistence, height, width)
+        tracking = state.last is not None and state.last.found
+        if face is not None and tracking and _box_holds(face, state.best[:2]):
+            # The track is on the persistent blob: a hand pausing at the turn of a gesture (greeting). The
+            # face itself is boxed from the first frame, so a track never starts on it.
+            face = None
+        if face is not None:
+            prob8[face] = 0
         prob = prob8.astype(np.float32)
         prob *= np.float32(1.0 / 255.0)
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
@@ -471,7 +497,6 @@ class HandTracker:
         fmap = energy * np.float32(1 - c.still_weight)
         fmap += np.float32(c.still_weight)
         fmap *= prob
-        tracking = state.last is not None and state.last.found
         if tracking:  # Gaussian prior around the previous estimate, applied separably
             inv = -0.5 / (c.track_sigma_frac * height) ** 2
             fmap *= np.exp(inv * (np.arange(height, dtype=np.float32) - np.float32(state.best[1])) ** 2)[:, None]
@@ -540,7 +565,7 @@ class HandTracker:
         else:
             obs = HandObservation.not_found(height, width)
         new_state = TrackerState(pop, fit, grey, energy, obs, int(state.frame_index) + 1,
-                                 best if found else state.best)
+                                 best if found else state.best, persistence)
         return obs, new_state
 
     # ----- output mask -----
@@ -588,12 +613,58 @@ class HandTracker:
                         * rng.uniform(0.8, 1.2, (n, N_RADII_GENES)))
         return genes
 
+    @staticmethod
+    def _subsampling(height: int, width: int) -> int:
+        """Row/column step of the half-resolution maps (blob seeds, face prior)."""
+        return 2 if min(height, width) >= 32 else 1
+
+    def _skin_persistence(self, prob8: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+        """Running mean of the colour probability at half resolution (starts at the first frame's)."""
+        sub = self._subsampling(*prob8.shape)
+        current = prob8[::sub, ::sub].astype(np.float32)
+        current *= np.float32(1.0 / 255.0)
+        if previous is None:
+            return current
+        decay = self.config.face_persistence_decay
+        return cv2.addWeighted(previous, decay, current, 1.0 - decay, 0.0)
+
+    def _face_box(self, persistence: np.ndarray, height: int, width: int) -> tuple[slice, slice] | None:
+        """The face as (rows, cols) slices of the image, or None: the highest compact blob of persistent
+        skin (area, upright aspect, filled, clear of the image border; see HandConfig face_*)."""
+        c = self.config
+        sub = self._subsampling(height, width)
+        persistent = (persistence >= c.face_persistence).view(np.uint8)
+        n, _, stats, _ = cv2.connectedComponentsWithStats(persistent, connectivity=8)
+        if n <= 1:
+            return None
+        left, top, w, h, area = stats[1:].T
+        area_frac = area * float(sub * sub) / (height * width)
+        aspect = h / w
+        fill = area / (w * h)
+        cols_sub = persistent.shape[1]
+        # Candidates: blobs of a face's area clear of the border, and blob-like (furniture outlines and the
+        # wall's colour noise fill far less of their box). The highest one is the face if it is shaped like
+        # one; otherwise there is no face this frame (never a lower blob: that is a resting hand).
+        candidate = ((area_frac >= c.face_min_area_frac) & (area_frac <= c.face_max_area_frac)
+                     & (fill >= c.face_blob_fill) & (left > 0) & (top > 0) & (left + w < cols_sub))
+        if not candidate.any():
+            return None
+        k = np.flatnonzero(candidate)[top[candidate].argmin()]
+        if not (c.face_aspect[0] <= aspect[k] <= c.face_aspect[1] and fill[k] >= c.face_fill):
+            return None
+        box_h = min(float(h[k]), 1.5 * float(w[k]))  # the face, not the whole neck and chest below it
+        m = c.face_margin
+        r0, c0 = max(int(top[k]) * sub - m, 0), max(int(left[k]) * sub - m, 0)
+        r1 = min(int(np.ceil((top[k] + box_h) * sub)) + m, height)
+        c1 = min(int(left[k] + w[k]) * sub + m, width)
+        return slice(r0, r1), slice(c0, c1)
+
     def _blob_seeds(self, prob8: np.ndarray, energy: np.ndarray, geo: _Geometry) -> np.ndarray:
         """Templates on the blobs of moving target-colour pixels (one per blob, circles of the blob's area),
         found at half resolution (every other row and column) where the image is large enough."""
         c = self.config
         height, width = prob8.shape
-        sub = 2 if min(height, width) >= 32 else 1
+        sub = self._subsampling(height, width)
         moving = (prob8[::sub, ::sub] >= 128) & (energy[::sub, ::sub] >= 0.5)
         n, _, stats, centroids = cv2.connectedComponentsWithStats(moving.view(np.uint8), connectivity=8)
         if n <= 1:
@@ -604,6 +675,12 @@ class HandTracker:
             return np.zeros((0, CHROMOSOME_LENGTH))
         radius = np.clip(np.sqrt(areas[keep] / np.pi), geo.r_min, geo.r_max)
         return np.column_stack([centroids[1:][keep] * sub, np.repeat(radius[:, None], N_RADII_GENES, axis=1)])
+
+
+def _box_holds(box: tuple[slice, slice], point: np.ndarray) -> bool:
+    """Whether the pixel (column, row) ``point`` lies in the (rows, cols) box."""
+    rows, cols = box
+    return rows.start <= point[1] < rows.stop and cols.start <= point[0] < cols.stop
 
 
 def _clip_genes(genes: np.ndarray, geo: _Geometry) -> None:

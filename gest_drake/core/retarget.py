@@ -62,6 +62,12 @@ class RetargetConfig:
     workspace_centre: tuple = (0.0, -0.25, -0.2)
     # Pull targets inside the reach, with a margin that keeps the arm off its straight-arm singularity.
     reach_fraction: float = 0.95
+    # Where the person's shoulder appears, image frame divided by the image height (x, y), or None.
+    # None: the path is centred on its median and placed at workspace_centre (shape only). Given: image
+    # x and y are measured from the shoulder, so the robot's hand lands where the person's did relative
+    # to the shoulder (scaled by the reach ratio): where a gesture is made is part of the gesture, and a
+    # classifier trained on people (the automated observer) sees it.
+    shoulder_image: tuple | None = None
 
     def validate(self) -> None:
         """Raises InvalidArgument if a field is out of range."""
@@ -76,6 +82,11 @@ class RetargetConfig:
             raise InvalidArgument("workspace_centre", "must be 3 finite coordinates (metres, robot base frame)")
         if not (np.isfinite(self.reach_fraction) and 0.0 < self.reach_fraction <= 1.0):
             raise InvalidArgument("reach_fraction", f"must be in (0, 1], not {self.reach_fraction!r}")
+        if self.shoulder_image is not None:
+            shoulder = np.asarray(self.shoulder_image, dtype=float)
+            if shoulder.shape != (2,) or not np.all(np.isfinite(shoulder)):
+                raise InvalidArgument("shoulder_image", "must be None or 2 finite numbers (x, y divided by the "
+                                                        "image height)")
         if np.linalg.norm(centre) > self.reach_fraction * self.robot_reach_m:
             raise InvalidArgument("workspace_centre", "must lie within reach_fraction x robot_reach_m of the shoulder")
 
@@ -159,14 +170,18 @@ def retarget_hand_path(centroid_px, area_px, found, image_size, X_WB=None,
         xy = centroid[seen]
         metres = config.scale * config.metres_per_pixel(height)
         distance = config.nominal_distance_m * np.sqrt(np.median(area[seen]) / area[seen])
+        if config.shoulder_image is None:
+            origin, base = np.median(xy, axis=0), centre
+        else:  # measured from the shoulder, which is the robot's base origin
+            origin, base = np.asarray(config.shoulder_image, dtype=float) * height, np.array([0.0, centre[1], 0.0])
         offsets = np.column_stack([
-            (xy[:, 0] - np.median(xy[:, 0])) * metres,  # image x -> +x
+            (xy[:, 0] - origin[0]) * metres,  # image x -> +x
             (distance - config.nominal_distance_m) * config.scale,  # closer to the camera -> -y
-            (xy[:, 1] - np.median(xy[:, 1])) * metres,  # image y -> +z
+            (xy[:, 1] - origin[1]) * metres,  # image y -> +z
         ])
         frames = np.arange(num)
         # np.interp holds the first / last found value beyond the ends: the "edges held" of the doc.
-        targets = centre + np.column_stack([np.interp(frames, seen, offsets[:, k]) for k in range(3)])
+        targets = base + np.column_stack([np.interp(frames, seen, offsets[:, k]) for k in range(3)])
     limit = config.reach_fraction * config.robot_reach_m
     radius = np.linalg.norm(targets, axis=1)
     too_far = radius > limit

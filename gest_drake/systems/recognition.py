@@ -2,7 +2,7 @@
 SNN + SOM gesture classifier (seed 001, section 2.2).
 
 Timing (gest_drake.systems.timing): the perception outputs of frame k are ready from t_k + 0.2 / fps;
-the classifier takes them at t_k + 0.3 / fps. The visuo-motor map is stateless.
+the visuo-motor map's smoothing takes them at t_k + 0.25 / fps, the classifier at t_k + 0.3 / fps.
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from gest_drake.core.features import (FRAME_FEATURES, TAKE_FEATURES, TAKE_SUMS_SIZE, TakeSums, angle_distribution,
-                                      direction_distribution, frame_features)
+from gest_drake.core.features import (FRAME_FEATURES, TAKE_FEATURES, TAKE_SUMS_SIZE, VISUOMOTOR_SMOOTHING, TakeSums,
+                                      angle_distribution, direction_distribution, frame_features)
 from gest_drake.core.snn import N_NEURONS, SNNState
-from gest_drake.systems.timing import CLASSIFY_OFFSET
+from gest_drake.systems.timing import CLASSIFY_OFFSET, SMOOTH_OFFSET
 
 
 def _responses_port(system: LeafSystem, name: str, shape: tuple):
@@ -25,30 +25,49 @@ class VisuomotorMap(LeafSystem):
     """GRNN from perception features to the arm's 6 joint angles, frame by frame (seed 000, sec. 2.2.3).
 
     Input ports (frame k's perception outputs): ``histogram`` (36), ``v1_mt`` (3 x 12 x N ndarray),
-    ``hand_state`` (4: found, x, y, area; image frame), ``theta`` (6). Output port ``joint_angles`` (6,
-    radians, JOINT_NAMES order, clipped to the arm's limits), direct feedthrough from the inputs only.
+    ``hand_state`` (4: found, x, y, area; image frame), ``theta`` (6). Output ports:
+        raw_joint_angles (6): the GRNN of frame k's features, clipped to the arm's limits (radians,
+            JOINT_NAMES order); direct feedthrough from the inputs only.
+        joint_angles (6): their exponential moving average y_k = a raw_k + (1 - a) y_{k-1}
+            (gest_drake.core.features.VISUOMOTOR_SMOOTHING; a = 1 is the raw output), a discrete state
+            updated at t_k + 0.25 / fps: frames 0..k from then, no direct feedthrough.
     """
 
     def __init__(self, grnn, preset: str, image_height: int, neuron_shape: tuple, lower: np.ndarray,
-                 upper: np.ndarray):
+                 upper: np.ndarray, fps: float = 30.0, smoothing: float | None = None):
         super().__init__()
         self._grnn, self._preset, self._height = grnn, preset, int(image_height)
         self._lower, self._upper = np.asarray(lower, float), np.asarray(upper, float)
+        self._alpha = VISUOMOTOR_SMOOTHING[preset] if smoothing is None else float(smoothing)
         self._histogram = self.DeclareVectorInputPort("histogram", 36)
         self._v1_mt = _responses_port(self, "v1_mt", neuron_shape)
         self._hand = self.DeclareVectorInputPort("hand_state", 4)
         self._theta = self.DeclareVectorInputPort("theta", 6)
         inputs = {port.ticket() for port in (self._histogram, self._v1_mt, self._hand, self._theta)}
-        self.DeclareVectorOutputPort("joint_angles", BasicVector(6), self._calc_joint_angles,
-                                     prerequisites_of_calc=inputs)
+        self._raw = self.DeclareVectorOutputPort("raw_joint_angles", BasicVector(6), self._calc_raw,
+                                                 prerequisites_of_calc=inputs)
+        # State: the smoothed joint angles and whether a frame has been taken yet.
+        self._smoothed = self.DeclareDiscreteState(7)
+        self.DeclareVectorOutputPort("joint_angles", BasicVector(6), self._calc_smoothed,
+                                     prerequisites_of_calc={self.discrete_state_ticket(self._smoothed)})
+        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / fps, SMOOTH_OFFSET / fps, self._update)
         self.feature_count = FRAME_FEATURES[preset]
 
-    def _calc_joint_angles(self, context, output) -> None:
+    def _calc_raw(self, context, output) -> None:
         row = frame_features(self._preset, self._histogram.Eval(context),
                              direction_distribution(self._v1_mt.Eval(context)), self._hand.Eval(context),
                              self._theta.Eval(context), self._height)
         q = self._grnn.predict(row[None, :])[0]
         output.SetFromVector(np.clip(q, self._lower, self._upper))
+
+    def _update(self, context, discrete_state) -> None:
+        raw = self._raw.Eval(context)
+        state = context.get_discrete_state(self._smoothed).value()
+        smoothed = raw if state[6] < 0.5 else self._alpha * raw + (1.0 - self._alpha) * state[:6]
+        discrete_state.get_mutable_vector(self._smoothed).SetFromVector(np.append(smoothed, 1.0))
+
+    def _calc_smoothed(self, context, output) -> None:
+        output.SetFromVector(context.get_discrete_state(self._smoothed).value()[:6])
 
 
 class GestureClassifier(LeafSystem):

@@ -11,6 +11,7 @@ t_last + 0.9 / fps. So after t_k + 0.5 / fps every output of the diagram reflect
 
 SEGMENT_OFFSET = 0.1   # fraction of the frame period: hand segmenter (and the frames it keeps)
 HISTORY_OFFSET = 0.2   # motion history image
+SMOOTH_OFFSET = 0.25   # the visuo-motor map's smoothed joint angles
 CLASSIFY_OFFSET = 0.3  # SNN and the gesture classifier's take sums
 READ_OFFSET = 0.5      # when a driver or logger reads the outputs of frame k
 END_OFFSET = 0.9       # the video source stops the simulation after the last frame
