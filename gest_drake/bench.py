@@ -219,13 +219,27 @@ def bench_imitation() -> list[BenchRow]:
         videos = dataset_takes(dataset, "validation").video_paths()
         from gest_drake.video import read_video
 
-        seconds_of_video = sum(len(read_video(v)) for v in videos) / 30.0
-        for label, meshcat in (("no Meshcat", None), ("Meshcat recording", new_meshcat())):
-            wall = _best_of(lambda: [imitate(v, model, meshcat=meshcat) for v in videos], 2)
+        from gest_drake.diagrams import build_imitation_diagram, record_frames
+        from gest_drake.systems.video_source import VideoSource
+
+        clips = [read_video(v) for v in videos]
+        seconds_of_video = sum(len(frames) for frames in clips) / 30.0
+
+        def simulate(meshcat):
+            for frames in clips:  # the diagram's simulation alone: built, then played over the video
+                built = build_imitation_diagram(VideoSource(frames, 30.0), model, meshcat)
+                port = built.diagram.GetOutputPort("joint_angles")
+                record_frames(built.diagram, built.fps, built.num_frames, {"q": lambda c: port.Eval(c)})
+
+        for label, meshcat in (("no Meshcat", None), ("Meshcat", new_meshcat())):
+            wall = _best_of(lambda: simulate(meshcat), 2)
             rows.append(BenchRow("imitation", f"imitation diagram (visuomotor, {label}), real-time factor at 30 fps",
                                  seconds_of_video / wall, "x"))
             if meshcat is not None:
                 meshcat.Delete()
+        wall = _best_of(lambda: [imitate(v, model) for v in videos], 2)
+        rows.append(BenchRow("imitation", "gest-drake imitate end to end (decode, build, run, retarget), real-time "
+                             "factor", seconds_of_video / wall, "x"))
     return rows
 
 
