@@ -311,6 +311,9 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                                                                gesture=verdict.gesture, node=verdict.node,
                                                                ik=ik_cache.get(k)))
                 knowledge = report / f"knowledge_{preset}.sqlite"
+                from gest_drake.knowledge import KnowledgeBase
+
+                KnowledgeBase(knowledge).close()  # created here, so the workers only open it
                 chains = list(node_jobs.values())
                 planned = pool.map(_plan_node_chain,
                                    [(c, folders[preset], str(knowledge), ssga_budget, seed) for c in chains],

@@ -168,6 +168,7 @@ class KnowledgeBase:
             raise InvalidArgument("path", f"{self.path} is a folder, not a knowledge database file")
         # Autocommit mode (isolation_level=None): transactions are opened explicitly with BEGIN IMMEDIATE.
         self._connection = sqlite3.connect(str(self.path), timeout=busy_timeout, isolation_level=None)
+        self._busy_timeout = float(busy_timeout)
         try:
             self._open()
         except sqlite3.DatabaseError as error:
@@ -179,7 +180,17 @@ class KnowledgeBase:
 
     def _open(self) -> None:
         db = self._connection
-        db.execute("PRAGMA journal_mode = WAL")  # fails with DatabaseError on a file that is not SQLite
+        # Fails with DatabaseError on a file that is not SQLite. Switching to WAL needs a moment with no
+        # other connection active, and SQLite's busy handler does not wait for it: retry until the timeout.
+        deadline = time.monotonic() + self._busy_timeout
+        while True:
+            try:
+                db.execute("PRAGMA journal_mode = WAL")
+                break
+            except sqlite3.OperationalError as error:
+                if "locked" not in str(error) or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.01)
         db.execute("PRAGMA synchronous = NORMAL")  # durable at checkpoints; WAL keeps the file consistent
         db.execute("BEGIN IMMEDIATE")  # two processes creating the file at once: the second waits, then checks
         try:
