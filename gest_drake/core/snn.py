@@ -41,6 +41,8 @@ neurons of a circle with every other detection missing, in their turn, and an un
 
 from __future__ import annotations
 
+import functools
+
 import numbers
 from dataclasses import dataclass
 from typing import Sequence
@@ -147,13 +149,17 @@ def grid_centres(image_size: Sequence[int]) -> np.ndarray:
     return _normalised_centres(width, height) * width
 
 
+@functools.lru_cache(maxsize=16)
 def _normalised_centres(width: int, height: int) -> np.ndarray:
     # Cell centres as fractions of the width: x = (k - 2) / 5, y = (2 - r) / 5 * H / W. Computed from the
-    # aspect ratio only, so images of the same aspect give bit-identical centres.
+    # aspect ratio only, so images of the same aspect give bit-identical centres. Cached (one per image
+    # size, read-only): the Drake classifier asks for them every frame.
     column = (np.arange(GRID_COLUMNS) - (GRID_COLUMNS - 1) / 2.0) / GRID_COLUMNS
     row = ((GRID_ROWS - 1) / 2.0 - np.arange(GRID_ROWS)) / GRID_ROWS * (height / width)
     ys, xs = np.meshgrid(row, column, indexing="ij")
-    return np.stack([xs.ravel(), ys.ravel()], axis=1)
+    centres = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    centres.setflags(write=False)
+    return centres
 
 
 def _check_weights(weights) -> np.ndarray:
