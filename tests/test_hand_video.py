@@ -173,16 +173,7 @@ FACE_BOXES = {
     "3m_Cluttered/clip_3": ((143, 162), (58, 82)),
     "3m_Cluttered/clip_4": ((130, 164), (58, 82)),
 }
-# Known failures, kept visible (strict: the test reports when they are fixed). Both take the face while the
-# whole body sways in the clip's first frames, before the face prior has a face: in 3m_Cluttered the face
-# merges with the picture frame behind it into one skin blob that is not face-shaped; in 3m_Clear/clip_0 the
-# face is acquired on frame 2 and then held as a pausing hand would be.
-FACE_KNOWN_FAILURES = {"3m_Clear/clip_0", "3m_Cluttered/clip_0"}
-
-
-@pytest.mark.parametrize("clip", [
-    pytest.param(clip, marks=pytest.mark.xfail(strict=True, reason="face taken in the first frames"))
-    if clip in FACE_KNOWN_FAILURES else clip for clip in FACE_BOXES])
+@pytest.mark.parametrize("clip", list(FACE_BOXES))
 def test_real_clip_never_takes_the_face(clip):
     path = REAL / f"{clip}.avi"
     if not path.is_file():

@@ -105,6 +105,7 @@ class HandConfig:
     # --- found / not found (ours) ---
     min_area_frac: float = 0.001  # smallest hand mask, fraction of the image (19 px at 160 x 120)
     acquire_motion: float = 0.25  # mean motion energy inside the mask needed to start a track
+    acquire_motion_persistent: float = 0.5  # ... on persistent skin (the face prior's): the face is there
     # mean motion energy needed to keep a track: high enough that a hand hanging still beside the body (real
     # clip 2m_Clear/clip_2) is let go within ~9 frames, so the track moves on to the arm that moves
     keep_motion: float = 0.15
@@ -488,7 +489,7 @@ class HandTracker:
         else:
             # The grading is non-decreasing, so dilating the uint8 difference and then grading it (a table)
             # gives the same numbers as grading and then dilating, at a fraction of the cost.
-            difference = cv2.absdiff(grey, state.previous_grey)
+            difference = cv2.absdiff(grey, self._exposure_matched(state.previous_grey, grey))
             if self._motion_kernel is not None:
                 difference = cv2.dilate(difference, self._motion_kernel)
             energy = state.motion_energy * np.float32(c.motion_decay)
@@ -555,7 +556,11 @@ class HandTracker:
             if tracking and jump <= c.gate_frac * height:
                 found = motion >= c.keep_motion
             else:
-                found = motion >= c.acquire_motion
+                ys, xs = np.nonzero(mask)
+                sub = self._subsampling(height, width)
+                settled = persistence[(ys + rows.start) // sub, (xs + cols.start) // sub].mean()
+                needed = c.acquire_motion_persistent if settled >= c.face_persistence else c.acquire_motion
+                found = motion >= needed
         if found:
             m = cv2.moments(mask.view(np.uint8), binaryImage=True)
             centroid = pixel_to_image(cols.start + m["m10"] / m["m00"], rows.start + m["m01"] / m["m00"], width, height)
@@ -618,6 +623,16 @@ class HandTracker:
         """Row/column step of the half-resolution maps (blob seeds, face prior)."""
         return 2 if min(height, width) >= 32 else 1
 
+    @staticmethod
+    def _exposure_matched(previous: np.ndarray, grey: np.ndarray) -> np.ndarray:
+        """The previous grey frame with its exposure matched to the current one's (a global gain and offset
+        that match the two frames' grey mean and spread)."""
+        mean0, std0 = cv2.meanStdDev(previous)
+        mean1, std1 = cv2.meanStdDev(grey)
+        gain = float(std1[0, 0]) / max(float(std0[0, 0]), 1.0)
+        offset = float(mean1[0, 0]) - gain * float(mean0[0, 0])
+        return cv2.addWeighted(previous, gain, previous, 0.0, offset)
+
     def _skin_persistence(self, prob8: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
         """Running mean of the colour probability at half resolution (starts at the first frame's)."""
         sub = self._subsampling(*prob8.shape)
@@ -634,6 +649,8 @@ class HandTracker:
         c = self.config
         sub = self._subsampling(height, width)
         persistent = (persistence >= c.face_persistence).view(np.uint8)
+        # An opening cuts thin persistent skin (a picture frame's wooden edge behind the head) off the face
+        persistent = cv2.morphologyEx(persistent, cv2.MORPH_OPEN, _NEIGHBOURS)
         n, _, stats, _ = cv2.connectedComponentsWithStats(persistent, connectivity=8)
         if n <= 1:
             return None
@@ -646,7 +663,8 @@ class HandTracker:
         # wall's colour noise fill far less of their box). The highest one is the face if it is shaped like
         # one; otherwise there is no face this frame (never a lower blob: that is a resting hand).
         candidate = ((area_frac >= c.face_min_area_frac) & (area_frac <= c.face_max_area_frac)
-                     & (fill >= c.face_blob_fill) & (left > 0) & (top > 0) & (left + w < cols_sub))
+                     & (fill >= c.face_blob_fill) & (aspect <= c.face_aspect[1])
+                     & (left > 0) & (top > 0) & (left + w < cols_sub))
         if not candidate.any():
             return None
         k = np.flatnonzero(candidate)[top[candidate].argmin()]
