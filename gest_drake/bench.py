@@ -138,6 +138,11 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
         def whole_diagram():
             run_perception(build_perception_diagram(VideoSource(frames, take.spec.fps)))
 
+        built = build_perception_diagram(VideoSource(frames, take.spec.fps))
+
+        def simulation_only():  # the built diagram played again from a fresh context: per-frame cost
+            run_perception(built)
+
         dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)
         stage_ms = {
             "hand_segmenter (SSGA-1)": _per_frame_ms(lambda k: tracker.step(frames[k], states[k]), count),
@@ -146,7 +151,8 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
             "tuned_neurons": _per_frame_ms(neurons, count),
             "motion_history + histogram": _per_frame_ms(
                 lambda k: mhi_core.histogram(mhi_core.mhi_step(histories[k], responses[k])), count),
-            "whole perception diagram": 1000 * _best_of(whole_diagram, 3) / count,
+            "whole perception diagram (simulation)": 1000 * _best_of(simulation_only, 3) / count,
+            "whole perception diagram (incl. building it)": 1000 * _best_of(whole_diagram, 3) / count,
             "OpenCV DIS flow (medium)": _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count),
             "OpenCV Farneback flow": _per_frame_ms(
                 lambda k: cv2.calcOpticalFlowFarneback(grey[k - 1], grey[k], None, 0.5, 3, 15, 3, 5, 1.2, 0),
