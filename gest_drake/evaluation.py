@@ -25,6 +25,7 @@ the same whatever the number of jobs.
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import functools
 import json
 import multiprocessing
@@ -366,7 +367,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 timings["observer_s"] = time.perf_counter() - started
             if real is not None:
                 started = time.perf_counter()
-                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress)
+                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget)
                 timings["real_s"] = time.perf_counter() - started
             plot_trajectories = {preset: results["presets"][preset].pop("_trajectories") for preset in PRESETS}
             results["paper"] = dict(table1={GESTURE_NAMES[g]: v for g, v in PAPER_TABLE1.items()}, mean=PAPER_MEAN,
@@ -437,8 +438,8 @@ def _fig8_speedup(plans: dict, entries, verdicts) -> dict:
                 share_within_a_third=float(np.mean([r <= 1 / 3 for r in ratios])) if ratios else None)
 
 
-def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool) -> dict:
-    """Classifies and imitates (trajectory mode, paper budget not needed: visuomotor) labelled real clips."""
+def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool, budget: int | None) -> dict:
+    """Classifies and imitates (both modes) the labelled real clips."""
     import csv
 
     from gest_drake.observe import observe_videos
@@ -458,11 +459,33 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
     out = dict(clips=[row["path"] for row in rows], motion=[row.get("motion", "") for row in rows],
                labels=[int(row["gesture"]) if row["gesture"].strip() else 0 for row in rows],
                found=[float(np.mean(o["found"])) for o in observations], presets={})
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.core.ssga import SSGA2Config, ssga2
+    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.robot.ik import solve_path_ik
+
+    chain = _chain()
+    config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
+    labels = np.array(out["labels"])
+    targets = [_retarget(o) for o in observations]
+    iks = [solve_path_ik(t).q for t in targets]
     for preset, model_folder in folders.items():
         model = _model(model_folder)
         verdicts = [model.classify(o) for o in observations]
         predicted = [v.gesture for v in verdicts]
-        labels = np.array(out["labels"])
-        out["presets"][preset] = dict(predicted=predicted,
-                                      correct=float(np.mean(np.array(predicted) == labels)))
+        section = out["presets"][preset] = dict(predicted=predicted,
+                                                correct=float(np.mean(np.array(predicted) == labels)),
+                                                indicator={"visuomotor": [], "trajectory": []})
+        # Imitated too (no knowledge database: each clip once), scored by the indicator of its label as
+        # the nominal demonstrator camera at the clip's size would see the robot.
+        for k, observation in enumerate(observations):
+            width, height = (int(v) for v in observation["image_size"])
+            spec = dataclasses.replace(TakeSpec(take_id="real", gesture=1, split="validation", seed=0),
+                                       width=width, height=height, fps=float(observation["fps"]))
+            q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
+            plan = ssga2(targets[k], lambda q: forward_kinematics(chain, q), chain.position_lower,
+                         chain.position_upper, seeds=[iks[k], q_visuomotor], config=config, seed=seed)
+            for mode, q in (("visuomotor", q_visuomotor), ("trajectory", plan.best)):
+                path, size = _end_effector_view(spec, q)
+                section["indicator"][mode].append(_score(int(labels[k]), path, size, spec.fps) if labels[k] else None)
     return out

@@ -117,9 +117,14 @@ def _markdown(results: dict, figures: list[str], timings: dict) -> str:
         out += ["## Real clips", "", "Labelled real recordings (gesture 0 = none of the four).", ""]
         rows = [[clip, motion, str(label), _f(100 * found, 0)]
                 + [str(real["presets"][p]["predicted"][i]) for p in ("default", "paper")]
+                + [_f(real["presets"][p]["indicator"][m][i]) for p in ("default", "paper")
+                   for m in ("visuomotor", "trajectory")]
                 for i, (clip, motion, label, found) in enumerate(zip(real["clips"], real["motion"], real["labels"],
                                                                      real["found"]))]
-        out += [_table(["clip", "motion", "label", "hand found (%)", "default", "paper"], rows), ""]
+        out += ["Recognised gesture per preset, and the indicator of the labelled gesture on the robot's "
+                "imitation (nominal camera), per preset and mode.", ""]
+        out += [_table(["clip", "motion", "label", "hand found (%)", "default", "paper", "default visuomotor",
+                        "default trajectory", "paper visuomotor", "paper trajectory"], rows), ""]
         out += ["Share classified as labelled: " + ", ".join(
             f"{p} {_f(100 * real['presets'][p]['correct'])} %" for p in ("default", "paper")), ""]
     out += ["## Figures", ""] + [f"![{name}]({name})" for name in figures] + [""]

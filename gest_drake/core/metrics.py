@@ -316,7 +316,11 @@ def _fit_stroke(u: np.ndarray, v: np.ndarray, start: int, stop: int) -> Parabola
         residual_ss = total_ss
     else:
         # Polynomial.fit maps u to [-1, 1] before the least squares, which keeps it well conditioned.
-        parabola = Polynomial.fit(u, v, 2)
+        # A stroke whose u takes only two distinct values is rank deficient: least squares still gives the
+        # best (minimum-norm) fit, so numpy's RankWarning says nothing the residual does not.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", np.exceptions.RankWarning)
+            parabola = Polynomial.fit(u, v, 2)
         residual_ss = float(np.sum((v - parabola(u)) ** 2))
         raw = np.zeros(3)
         converted = parabola.convert().coef
