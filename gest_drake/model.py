@@ -46,10 +46,11 @@ SOM_ROWS, SOM_COLS = 6, 6
 def som_side(train_takes: int) -> int:
     """Side of the square SOM for ``train_takes`` training takes: floor(sqrt(0.75 n)), from 2 to 6."""
     return int(np.clip(np.floor(np.sqrt(0.75 * train_takes)), 2, SOM_ROWS))
-# "Unidentified" beyond 1.6 x the 95th percentile of the training takes' distances to their nodes. Chosen
-# on the default dataset's validation and random takes (factor 2: 97% gestures right, 35% of random
-# motions unidentified; 1.6: 96% and 70%; 1.4: 89% and 85%), so the reported figures are tuned on them.
-SOM_REJECT_FACTOR = 1.6
+# "Unidentified" beyond 2 x the 95th percentile of the training takes' distances to their nodes (the
+# SOMClassifier's default). Checked on the default dataset's validation and random takes with the final
+# perception (factor 1.6: 89% of gestures right, 95% of random motions unidentified; 2.0: 97% and 80%;
+# 2.2: 98% and 70%), so the reported figures are not independent of that choice.
+SOM_REJECT_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
