@@ -20,9 +20,6 @@ import numpy as np
 
 from gest_drake.errors import InvalidArgument
 
-MIN_FRAMES = 2
-
-
 def observe_frames(frames: np.ndarray, fps: float, seed: int = 0, name: str = "video") -> dict:
     """Observes in-memory RGB frames (T x H x W x 3 uint8) with the perception diagram."""
     from gest_drake.diagrams import build_perception_diagram, run_perception
@@ -82,9 +79,3 @@ def observe_videos(paths: Sequence[os.PathLike | str], seed: int = 0, jobs: int 
         bar.close()
     return results  # type: ignore[return-value]
 
-
-def check_observation_length(observation: dict, name: str, minimum: int = MIN_FRAMES) -> None:
-    """Refuses a video too short to carry motion (the flow needs two frames)."""
-    frames = len(observation["found"])
-    if frames < minimum:
-        raise InvalidArgument(name, f"has {frames} frame(s); at least {minimum} are needed")
