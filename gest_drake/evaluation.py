@@ -37,12 +37,12 @@ from pathlib import Path
 
 import numpy as np
 
+from gest_drake.demonstrator.gestures import GESTURE_NAMES
 from gest_drake.errors import InvalidArgument
 
 PRESETS = ("default", "paper")
 MODES = ("visuomotor", "trajectory")
-GESTURES = (1, 2, 3, 4)
-GESTURE_NAMES = {1: "greeting", 2: "fanning", 3: "rotating", 4: "closer_away"}
+GESTURES = tuple(GESTURE_NAMES)
 # Radius (m) of the sphere whose apparent area stands for the robot's "hand size" over time (the
 # closer/away indicator needs a size; its R^2 does not depend on the radius).
 END_EFFECTOR_RADIUS_M = 0.05

@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake.core.mhi import PAPER_DURATION
+from gest_drake.demonstrator.gestures import GESTURE_NAMES as DEMONSTRATED_GESTURES
 from gest_drake.errors import GestDrakeError, InvalidArgument
 
 MODES = ("visuomotor", "trajectory")
-GESTURE_NAMES = {0: "unidentified", 1: "greeting", 2: "fanning", 3: "rotating", 4: "closer_away"}
+GESTURE_NAMES = {0: "unidentified", **DEMONSTRATED_GESTURES}
 MIN_FRAMES = PAPER_DURATION  # a take shorter than the MHI's memory carries no usable history
 
 

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
+from gest_drake.demonstrator.gestures import GESTURE_NAMES as NAMES
 from gest_drake.robot.models import JOINT_NAMES
 
-GESTURES = (1, 2, 3, 4)
-NAMES = {1: "greeting", 2: "fanning", 3: "rotating", 4: "closer_away"}
+GESTURES = tuple(NAMES)
 COLUMNS = [(preset, mode) for preset in ("default", "paper") for mode in ("visuomotor", "trajectory")]
 
 

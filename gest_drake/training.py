@@ -9,9 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from gest_drake.demonstrator.gestures import GESTURE_NAMES
 from gest_drake.errors import GestDrakeError, InvalidArgument
 
-GESTURES = (1, 2, 3, 4)
+GESTURES = tuple(GESTURE_NAMES)
 
 
 @dataclass
