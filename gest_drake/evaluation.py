@@ -24,14 +24,10 @@ the same whatever the number of jobs.
 
 from __future__ import annotations
 
-import concurrent.futures
 import dataclasses
 import functools
 import json
-import multiprocessing
 import os
-import signal
-import sys
 import time
 from pathlib import Path
 
@@ -39,6 +35,7 @@ import numpy as np
 
 from gest_drake.demonstrator.gestures import GESTURE_NAMES
 from gest_drake.errors import InvalidArgument
+from gest_drake.parallel import ProcessPool
 
 PRESETS = ("default", "paper")
 MODES = ("visuomotor", "trajectory")
@@ -49,10 +46,6 @@ END_EFFECTOR_RADIUS_M = 0.05
 
 
 # ------------------------------------------------------------------------------------------- workers
-
-def _ignore_interrupts() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
 
 @functools.lru_cache(maxsize=4)
 def _model(folder: str):
@@ -162,41 +155,6 @@ def _score(gesture: int, path: np.ndarray, size: np.ndarray, fps: float) -> floa
         return 0.0
 
 
-class _Pool:
-    """A process pool (spawn) when jobs > 1, else direct calls; results in submission order."""
-
-    def __init__(self, jobs: int):
-        self.jobs = jobs
-        self._executor = None
-        if jobs > 1:
-            context = multiprocessing.get_context("spawn")
-            self._executor = concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context,
-                                                                    initializer=_ignore_interrupts)
-
-    def map(self, function, argument_lists: list[tuple], progress: bool, desc: str, unit: str) -> list:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(argument_lists), desc=desc, unit=unit, disable=not progress, file=sys.stderr)
-        try:
-            if self._executor is None:
-                out = []
-                for arguments in argument_lists:
-                    out.append(function(*arguments))
-                    bar.update()
-                return out
-            futures = [self._executor.submit(function, *arguments) for arguments in argument_lists]
-            for future in concurrent.futures.as_completed(futures):
-                future.result()
-                bar.update()
-            return [future.result() for future in futures]
-        finally:
-            bar.close()
-
-    def close(self) -> None:
-        if self._executor is not None:
-            self._executor.shutdown(wait=True, cancel_futures=True)
-
-
 # ------------------------------------------------------------------------------------------- main
 
 def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
@@ -241,7 +199,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
     given = GestureModel.load(model_dir)
     validation = dataset_takes(dataset, "validation", gestures_only=False)
     dataset = Path(dataset)
-    pool = _Pool(jobs)
+    pool = ProcessPool(jobs)
     timings = {}
     try:
         with atomic_directory(out_dir) as report:

@@ -9,16 +9,13 @@ number of jobs.
 
 from __future__ import annotations
 
-import concurrent.futures
-import multiprocessing
 import os
-import signal
-import sys
 from typing import Sequence
 
 import numpy as np
 
 from gest_drake.errors import InvalidArgument
+
 
 def observe_frames(frames: np.ndarray, fps: float, seed: int = 0, name: str = "video") -> dict:
     """Observes in-memory RGB frames (T x H x W x 3 uint8) with the perception diagram."""
@@ -40,10 +37,6 @@ def _observe_job(path: str, seed: int) -> dict:
     return observe_video(path, seed=seed)
 
 
-def _ignore_interrupts() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def observe_videos(paths: Sequence[os.PathLike | str], seed: int = 0, jobs: int = 1, progress: bool = True,
                    desc: str = "observing") -> list[dict]:
     """Observes several videos, in parallel over ``jobs`` processes; results in the order of ``paths``.
@@ -51,31 +44,9 @@ def observe_videos(paths: Sequence[os.PathLike | str], seed: int = 0, jobs: int 
     Every video is observed with tracker seed ``seed``, so the result does not depend on ``jobs`` or on
     which other videos are in the call.
     """
-    from tqdm import tqdm
+    from gest_drake.parallel import map_in_processes
 
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
-    paths = [str(path) for path in paths]
-    results: list[dict | None] = [None] * len(paths)
-    bar = tqdm(total=len(paths), desc=desc, unit="video", disable=not progress, file=sys.stderr)
-    try:
-        if jobs == 1 or len(paths) <= 1:
-            for i, path in enumerate(paths):
-                results[i] = _observe_job(path, seed)
-                bar.update()
-        else:
-            context = multiprocessing.get_context("spawn")  # pydrake is not fork-safe once threads run
-            with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(paths)), mp_context=context,
-                                                        initializer=_ignore_interrupts) as executor:
-                futures = {executor.submit(_observe_job, path, seed): i for i, path in enumerate(paths)}
-                try:
-                    for future in concurrent.futures.as_completed(futures):
-                        results[futures[future]] = future.result()
-                        bar.update()
-                except BaseException:
-                    executor.shutdown(wait=True, cancel_futures=True)
-                    raise
-    finally:
-        bar.close()
-    return results  # type: ignore[return-value]
+    return map_in_processes(_observe_job, [(str(path), seed) for path in paths], jobs, progress, desc, "video")
 

@@ -15,23 +15,19 @@ depends only on its :class:`TakeSpec`, so the dataset is the same whatever the n
 
 from __future__ import annotations
 
-import concurrent.futures
 import json
 import math
-import multiprocessing
 import os
-import signal
-import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
 from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
 from gest_drake.errors import GestDrakeError, InvalidArgument
+from gest_drake.parallel import map_in_processes
 from gest_drake.store import is_temp_path, load_npz, read_json_object, save_npz_atomic, write_json_atomic
 from gest_drake.video import DEFAULT_CODEC, read_video, write_video
 
@@ -327,37 +323,11 @@ def write_take(spec_json: dict, out_dir: str, codec: str = DEFAULT_CODEC) -> str
     return spec.take_id
 
 
-def _ignore_interrupts() -> None:
-    # Ctrl-C reaches the whole process group; the parent handles it and lets the takes in progress
-    # finish (each is atomic), so the workers should not die with a traceback each.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _render_all(todo: list[TakeSpec], out_dir: Path, codec: str, jobs: int, progress: bool) -> None:
-    if not todo:
-        return
-    bar = tqdm(total=len(todo), desc="rendering takes", unit="take", disable=not progress, file=sys.stderr)
-    try:
-        if jobs == 1 or len(todo) <= 1:
-            for spec in todo:
-                write_take(spec.to_json(), str(out_dir), codec)
-                bar.update()
-            return
-        # "spawn": pydrake and rendering back ends are not safe to fork from a process that has
-        # already started threads.
-        context = multiprocessing.get_context("spawn")
-        executor = concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=context,
-                                                          initializer=_ignore_interrupts)
-        try:
-            futures = [executor.submit(write_take, spec.to_json(), str(out_dir), codec) for spec in todo]
-            for future in concurrent.futures.as_completed(futures):
-                future.result()  # re-raises a worker's exception here
-                bar.update()
-        finally:
-            # On an error or Ctrl-C: drop the takes not started; the ones running finish atomically.
-            executor.shutdown(wait=True, cancel_futures=True)
-    finally:
-        bar.close()
+    if todo:
+        # On an error or Ctrl-C the takes not started are dropped; the ones running finish atomically.
+        map_in_processes(write_take, [(spec.to_json(), str(out_dir), codec) for spec in todo], jobs, progress,
+                         "rendering takes", "take")
 
 
 def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTURE,
