@@ -24,7 +24,6 @@ the same whatever the number of jobs.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import json
 import os
@@ -62,52 +61,30 @@ def _chain():
 
 
 def _retarget(observation: dict) -> np.ndarray:
-    from gest_drake.core.retarget import retarget_hand_path
-    from gest_drake.imitation import retarget_config
+    from gest_drake.imitation import retarget_observation
     from gest_drake.robot.kinematics import default_robot_base
 
-    found = np.asarray(observation["found"], bool)
-    return retarget_hand_path(observation["centroid"], np.where(found, observation["area"], 1.0), found,
-                              observation["image_size"], default_robot_base(), retarget_config()).targets_world
+    return retarget_observation(observation, default_robot_base()).targets_world
 
 
 def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, budget: int | None,
                      seed: int) -> list[dict]:
     """SSGA-2 for the takes of one SOM node, in order, through that node's knowledge database rows."""
-    from gest_drake.core.kinematics import forward_kinematics
-    from gest_drake.core.ssga import SSGA2Config, ssga2
-    from gest_drake.imitation import _resample
+    from gest_drake.core.ssga import SSGA2Config
+    from gest_drake.imitation import plan_trajectory
     from gest_drake.knowledge import KnowledgeBase
-    from gest_drake.robot.ik import solve_path_ik
 
     chain = _chain()
-    lower, upper = chain.position_lower, chain.position_upper
     config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
     results = []
     with KnowledgeBase(knowledge_path, clock=lambda: 0.0) as knowledge:
         for job in jobs:
-            targets, grnn_q = job["targets"], job["grnn_q"]
-            seeds, seeded = [], False
-            if job["gesture"]:
-                stored = knowledge.best(job["node"])
-                if stored is not None:
-                    seeds.append(np.clip(_resample(stored.trajectory, len(targets)), lower, upper))
-                    seeded = True
-            ik = job.get("ik")
-            if ik is None:
-                ik = solve_path_ik(targets).q
-            seeds += [ik, np.clip(grnn_q, lower, upper)]
             started = time.perf_counter()
-            result = ssga2(targets, lambda q: forward_kinematics(chain, q), lower, upper, seeds=seeds,
-                           config=config, seed=seed)
-            elapsed = time.perf_counter() - started
-            if job["gesture"]:
-                knowledge.offer(job["node"], job["gesture"], result.best, result.best_cost)
-                knowledge.record_trial(job["node"], job["gesture"], result.evaluations, result.best_cost_curve,
-                                       result.best_cost, seeded)
+            result, seeded, ik = plan_trajectory(job["targets"], job["grnn_q"], chain, job["node"], job["gesture"],
+                                                 knowledge, seed, config, ik=job.get("ik"))
             results.append(dict(index=job["index"], q=result.best, best_cost=result.best_cost, f_p=result.f_p,
                                 f_d=result.f_d, evaluations=result.evaluations, curve=result.best_cost_curve,
-                                seeded=seeded, seconds=elapsed, ik=ik))
+                                seeded=seeded, seconds=time.perf_counter() - started, ik=ik))
     return results
 
 
@@ -417,9 +394,8 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
     out = dict(clips=[row["path"] for row in rows], motion=[row.get("motion", "") for row in rows],
                labels=[int(row["gesture"]) if row["gesture"].strip() else 0 for row in rows],
                found=[float(np.mean(o["found"])) for o in observations], presets={})
-    from gest_drake.core.kinematics import forward_kinematics
-    from gest_drake.core.ssga import SSGA2Config, ssga2
-    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.core.ssga import SSGA2Config
+    from gest_drake.imitation import nominal_take_spec, plan_trajectory
     from gest_drake.robot.ik import solve_path_ik
 
     chain = _chain()
@@ -438,11 +414,10 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
         # the nominal demonstrator camera at the clip's size would see the robot.
         for k, observation in enumerate(observations):
             width, height = (int(v) for v in observation["image_size"])
-            spec = dataclasses.replace(TakeSpec(take_id="real", gesture=1, split="validation", seed=0),
-                                       width=width, height=height, fps=float(observation["fps"]))
+            spec = nominal_take_spec(width, height, float(observation["fps"]))
             q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
-            plan = ssga2(targets[k], lambda q: forward_kinematics(chain, q), chain.position_lower,
-                         chain.position_upper, seeds=[iks[k], q_visuomotor], config=config, seed=seed)
+            plan, _, _ = plan_trajectory(targets[k], q_visuomotor, chain, node=0, gesture=0, seed=seed,
+                                         config=config, ik=iks[k])
             for mode, q in (("visuomotor", q_visuomotor), ("trajectory", plan.best)):
                 path, size = _end_effector_view(spec, q)
                 section["indicator"][mode].append(_score(int(labels[k]), path, size, spec.fps) if labels[k] else None)

@@ -67,16 +67,34 @@ class ImitationResult:
         return out
 
 
+def nominal_take_spec(width: int, height: int, fps: float | None = None):
+    """The default TakeSpec (nominal person, camera and room) at another image size and frame rate: the
+    camera assumed for videos that come without one."""
+    from gest_drake.demonstrator.take import TakeSpec
+
+    spec = dataclasses.replace(TakeSpec(take_id="nominal", gesture=1, split="validation", seed=0),
+                               width=int(width), height=int(height))
+    return spec if fps is None else dataclasses.replace(spec, fps=float(fps))
+
+
 def demonstrator_camera(width: int, height: int, spec=None):
     """(X_WC RigidTransform, K 3x3) of the demonstrator's camera: ``spec``'s, or the nominal one."""
     from gest_drake.core.camera import intrinsics
     from gest_drake.demonstrator.scene import camera_pose
-    from gest_drake.demonstrator.take import TakeSpec
 
     if spec is None:
-        spec = dataclasses.replace(TakeSpec(take_id="nominal", gesture=1, split="validation", seed=0),
-                                   width=int(width), height=int(height))
+        spec = nominal_take_spec(width, height)
     return camera_pose(spec), intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
+
+
+def retarget_observation(observation: dict, X_WB: np.ndarray):
+    """The observed hand path of an observation (gest_drake.diagrams.run_perception) as end-effector
+    targets for the arm based at X_WB (gest_drake.core.retarget, with :func:`retarget_config`)."""
+    from gest_drake.core.retarget import retarget_hand_path
+
+    found = np.asarray(observation["found"], bool)
+    return retarget_hand_path(observation["centroid"], np.where(found, observation["area"], 1.0), found,
+                              observation["image_size"], X_WB, retarget_config())
 
 
 def retarget_config():
@@ -170,12 +188,10 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
     observation = observation_from_records(records, first.fps, first.image_size)
     width, height = first.image_size
     X_WC, K = demonstrator_camera(width, height, spec)
-    from gest_drake.core.retarget import retarget_hand_path
     from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
 
     X_WB = default_robot_base()
-    retargeted = retarget_hand_path(observation["centroid"], np.where(observation["found"], observation["area"], 1.0),
-                                    observation["found"], first.image_size, X_WB, retarget_config())
+    retargeted = retarget_observation(observation, X_WB)
     chain = load_arm_chain(X_WB)
     gesture, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
     ssga_result, seeded = None, False
@@ -183,8 +199,9 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         q = records["grnn_joint_angles"]
     else:
         started = time.perf_counter()
-        q, ssga_result, seeded = _plan(retargeted.targets_world, records["grnn_joint_angles"], chain, node,
-                                       gesture, knowledge, seed, ssga_config, progress)
+        ssga_result, seeded, _ = plan_trajectory(retargeted.targets_world, records["grnn_joint_angles"], chain,
+                                                 node, gesture, knowledge, seed, ssga_config, progress=progress)
+        q = ssga_result.best
         timings["plan"] = time.perf_counter() - started
         started = time.perf_counter()
         replay = source.copy() if spec is None else source  # a system belongs to one diagram only
@@ -228,7 +245,18 @@ def _observe_and_classify(built, record: bool, progress: bool):
     return records, records["gesture"][-1]
 
 
-def _plan(targets, grnn_q, chain, node, gesture, knowledge, seed, config, progress):
+def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, gesture: int, knowledge=None,
+                    seed: int = 0, config=None, ik: np.ndarray | None = None, progress: bool = False):
+    """SSGA-2 for a retargeted hand path (seed 001, sec. 2.3), through the knowledge database.
+
+    Seeds, best first: the knowledge database's best trajectory for SOM ``node`` (when the take was
+    identified as a gesture; resampled to the path's length), the Drake IK solution of the path (``ik``
+    when the caller has it) and the GRNN's joint angles. The result is offered to the database and the
+    trial recorded, when there is one and the gesture was identified.
+
+    Returns:
+        (SSGA2Result, seeded from the database, the IK seed T x 6).
+    """
     from gest_drake.core.kinematics import forward_kinematics
     from gest_drake.core.ssga import ssga2
     from gest_drake.robot.ik import solve_path_ik
@@ -240,8 +268,9 @@ def _plan(targets, grnn_q, chain, node, gesture, knowledge, seed, config, progre
         if stored is not None:
             seeds.append(np.clip(_resample(stored.trajectory, len(targets)), lower, upper))
             seeded = True
-    ik = solve_path_ik(targets)
-    seeds += [ik.q, np.clip(grnn_q, lower, upper)]
+    if ik is None:
+        ik = solve_path_ik(targets).q
+    seeds += [ik, np.clip(grnn_q, lower, upper)]
     bar = None
     if progress:
         from tqdm import tqdm
@@ -262,7 +291,7 @@ def _plan(targets, grnn_q, chain, node, gesture, knowledge, seed, config, progre
     if knowledge is not None and gesture:
         knowledge.offer(node, gesture, result.best, result.best_cost)
         knowledge.record_trial(node, gesture, result.evaluations, result.best_cost_curve, result.best_cost, seeded)
-    return result.best, result, seeded
+    return result, seeded, ik
 
 
 def new_meshcat():

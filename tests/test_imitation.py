@@ -51,16 +51,11 @@ def test_visuomotor_mode_plays_the_grnn_and_the_end_effector_is_projected(small_
     assert np.all(result.joint_trajectory <= chain.position_upper + 1e-12)
     # The robot's base projects where the demonstrator's camera sees the person's right shoulder (the
     # truth of the nominal take, computed by the demonstrator's own plant).
-    import dataclasses
-
     from gest_drake.demonstrator.scene import kinematic_truth
-    from gest_drake.demonstrator.take import TakeSpec
-    from gest_drake.imitation import demonstrator_camera, project_to_camera
+    from gest_drake.imitation import demonstrator_camera, nominal_take_spec, project_to_camera
     from gest_drake.robot.kinematics import default_robot_base
 
-    spec = dataclasses.replace(TakeSpec(take_id="nominal", gesture=1, split="validation", seed=0), width=160,
-                               height=120)
-    truth = kinematic_truth(spec)
+    truth = kinematic_truth(nominal_take_spec(160, 120))
     X_WC, K = demonstrator_camera(160, 120)
     shoulder = project_to_camera(default_robot_base()[:3, 3][None], X_WC, K, 160, 120)[0]
     np.testing.assert_allclose(shoulder, truth["shoulder_px"][0], atol=0.5)
