@@ -89,7 +89,7 @@ def build_perception_diagram(source: VideoSource, hand_config: HandConfig | None
 
 
 def record_frames(diagram, fps: float, count: int, readers: dict, progress: bool = False,
-                  desc: str = "observing") -> dict:
+                  desc: str = "observing", final: dict | None = None) -> dict:
     """Simulates ``diagram`` frame by frame and reads outputs once per frame, at frame_read_time.
 
     Args:
@@ -97,9 +97,10 @@ def record_frames(diagram, fps: float, count: int, readers: dict, progress: bool
         fps, count: the frame rate and the number of frames to play.
         readers: name -> function(context) returning that frame's value (an array).
         progress: show a tqdm bar.
+        final: name -> function(context), read once, after the last frame (e.g. a verdict on the take).
 
     Returns:
-        name -> stacked array (count x ...).
+        name -> stacked array (count x ...) for ``readers``, and name -> value for ``final``.
     """
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0)
@@ -114,7 +115,9 @@ def record_frames(diagram, fps: float, count: int, readers: dict, progress: bool
         simulator.AdvanceTo(frame_read_time(k, fps))
         for name, read in readers.items():
             values[name].append(np.array(read(context), copy=True))
-    return {name: np.stack(value) if value else np.zeros((0,)) for name, value in values.items()}
+    out = {name: np.stack(value) if value else np.zeros((0,)) for name, value in values.items()}
+    out.update({name: np.array(read(context), copy=True) for name, read in (final or {}).items()})
+    return out
 
 
 def perception_readers(diagram, keep_mst: bool = False) -> dict:

@@ -237,8 +237,9 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 section["predicted"] = predicted.tolist()
                 # -- imitations
                 chain = _chain()
-                trajectories = {"visuomotor": [model.imitation_joint_angles(o, chain.position_lower, chain.position_upper)
-                                               for o in observations]}
+                lower, upper = chain.position_lower, chain.position_upper
+                trajectories = {"visuomotor": [model.imitation_joint_angles(o, lower, upper, raw=q)
+                                               for o, q in zip(observations, grnn_q)]}
                 node_jobs: dict[int, list[dict]] = {}
                 for k, verdict in enumerate(verdicts):
                     node = verdict.node if verdict.gesture else -1 - k  # unidentified: a chain of its own

@@ -232,17 +232,18 @@ def _observe_and_classify(built, record: bool, progress: bool):
 
     diagram = built.diagram
     readers = perception_readers(diagram)
-    for name in ("joint_angles", "grnn_joint_angles", "gesture"):
-        port = diagram.GetOutputPort(name)
-        readers[name] = (lambda p: (lambda context: p.Eval(context)))(port)
+    grnn, gesture = diagram.GetOutputPort("grnn_joint_angles"), diagram.GetOutputPort("gesture")
+    readers["grnn_joint_angles"] = lambda context: grnn.Eval(context)
     visualizer = built.arm.visualizer
     if record and visualizer is not None:
         visualizer.StartRecording(False)
-    records = record_frames(diagram, built.fps, built.num_frames, readers, progress, desc="imitating")
+    # The classifier's verdict is on the take so far: read once, after the last frame.
+    records = record_frames(diagram, built.fps, built.num_frames, readers, progress, desc="imitating",
+                            final={"gesture": lambda context: gesture.Eval(context)})
     if record and visualizer is not None:
         visualizer.StopRecording()
         visualizer.PublishRecording()
-    return records, records["gesture"][-1]
+    return records, records["gesture"]
 
 
 def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, gesture: int, knowledge=None,

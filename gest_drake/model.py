@@ -107,11 +107,13 @@ class GestureModel:
         """The GRNN's joint angles (T x 6) for every frame of an observation."""
         return self.grnn.predict(observation_frame_features(self.preset, observation))
 
-    def imitation_joint_angles(self, observation: dict, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-        """What the visuo-motor mode drives the arm with: the GRNN's joint angles clipped to the arm's
-        limits and smoothed over time (VISUOMOTOR_SMOOTHING of the preset), T x 6."""
-        raw = np.clip(self.joint_angles(observation), lower, upper)
-        return smooth_joint_angles(raw, VISUOMOTOR_SMOOTHING[self.preset])
+    def imitation_joint_angles(self, observation: dict, lower: np.ndarray, upper: np.ndarray,
+                               raw: np.ndarray | None = None) -> np.ndarray:
+        """What the visuo-motor mode drives the arm with: the GRNN's joint angles (``raw``, when the
+        caller has them already) clipped to the arm's limits and smoothed over time (VISUOMOTOR_SMOOTHING
+        of the preset), T x 6."""
+        raw = self.joint_angles(observation) if raw is None else raw
+        return smooth_joint_angles(np.clip(raw, lower, upper), VISUOMOTOR_SMOOTHING[self.preset])
 
     def pulses(self, observation: dict) -> np.ndarray:
         """The SNN's pulses (T x 25) over an observation."""
