@@ -252,17 +252,7 @@ def grnn_from_arrays(arrays: dict) -> GRNN:
     """A fitted GRNN restored from :func:`grnn_arrays`: the stored rows and scaling themselves, so it
     predicts bit for bit what the saved one did."""
     grnn = GRNN(sigma=float(arrays["sigma"]), standardize=bool(arrays["standardize"]), cutoff=float(arrays["cutoff"]))
-    X, Y = np.asarray(arrays["X"], float), np.asarray(arrays["Y"], float)
-    mean, scale = np.asarray(arrays["mean"], float), np.asarray(arrays["scale"], float)
-    if X.ndim != 2 or Y.ndim != 2 or len(X) != len(Y) or mean.shape != (X.shape[1],) or scale.shape != mean.shape:
-        raise ValueError("the GRNN arrays do not fit together")
-    if not all(np.all(np.isfinite(a)) for a in (X, Y, mean, scale)) or np.any(scale <= 0):
-        raise ValueError("the GRNN arrays hold NaN, infinite or non-positive scales")
-    # Fit on the stored rows for validation and the derived state, then put the exact arrays back.
-    grnn.fit(X[:1] * scale + mean, Y[:1])
-    grnn.X_, grnn.Y_, grnn.mean_, grnn.scale_ = X, Y, mean, scale
-    grnn.n_features_in_ = X.shape[1]
-    return grnn
+    return grnn.restore(arrays["X"], arrays["Y"], arrays["mean"], arrays["scale"])
 
 
 def som_arrays(som: SOMClassifier) -> dict:

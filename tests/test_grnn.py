@@ -180,3 +180,16 @@ def test_bad_input_raises_invalid_argument(smooth_data, make):
     train, targets, _ = smooth_data
     with pytest.raises(InvalidArgument):
         make(train, targets)
+
+
+def test_restore_predicts_bit_for_bit_and_refuses_mismatched_state():
+    rng = np.random.default_rng(7)
+    X, Y = rng.normal(size=(60, 4)), rng.normal(size=(60, 2))
+    fitted = GRNN(sigma=0.8).fit(X, Y)
+    restored = GRNN(sigma=0.8).restore(fitted.X_, fitted.Y_, fitted.mean_, fitted.scale_)
+    queries = rng.normal(size=(9, 4))
+    np.testing.assert_array_equal(restored.predict(queries), fitted.predict(queries))
+    with pytest.raises(InvalidArgument, match="scale_"):
+        GRNN().restore(fitted.X_, fitted.Y_, fitted.mean_, fitted.scale_[:3])
+    with pytest.raises(InvalidArgument, match="Y_"):
+        GRNN().restore(fitted.X_, fitted.Y_[:5], fitted.mean_, fitted.scale_)

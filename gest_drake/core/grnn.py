@@ -222,6 +222,29 @@ class GRNN:
         self._tree = None
         return self
 
+    def restore(self, X_: np.ndarray, Y_: np.ndarray, mean_: np.ndarray, scale_: np.ndarray) -> "GRNN":
+        """Sets the learned state of an earlier :meth:`fit` (``X_`` already standardised), e.g. read from a
+        file, so the GRNN predicts bit for bit what the fitted one did. Returns self.
+
+        Raises:
+            InvalidArgument: arrays that do not fit together, non-finite values or non-positive scales.
+        """
+        self._check_params()
+        X_, Y_ = _as_finite_matrix("X_", X_), _as_finite_matrix("Y_", Y_)
+        mean_, scale_ = (np.asarray(a, dtype=float) for a in (mean_, scale_))
+        if len(Y_) != len(X_):
+            raise InvalidArgument("Y_", f"must have one row per row of X_ ({len(X_)}), not {len(Y_)}")
+        for name, value in (("mean_", mean_), ("scale_", scale_)):
+            if value.shape != (X_.shape[1],) or not np.all(np.isfinite(value)):
+                raise InvalidArgument(name, f"must be {X_.shape[1]} finite numbers, not shape {value.shape}")
+        if np.any(scale_ <= 0):
+            raise InvalidArgument("scale_", "must be positive")
+        self.X_, self.Y_, self.mean_, self.scale_ = X_, Y_, mean_, scale_
+        self.n_features_in_ = X_.shape[1]
+        self._targets_1d = False
+        self._tree = None
+        return self
+
     def _check_fitted(self) -> None:
         if not hasattr(self, "X_"):
             raise InvalidArgument("X", "cannot be predicted before fit() was called")
