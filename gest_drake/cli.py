@@ -160,8 +160,6 @@ def _add_observe(subparsers) -> None:
 def _run_observe(args: argparse.Namespace) -> int:
     import json
 
-    import numpy as np
-
     from gest_drake.diagrams import build_perception_diagram, run_perception
     from gest_drake.store import save_npz_atomic
     from gest_drake.systems.video_source import VideoSource
@@ -399,7 +397,6 @@ def _add_figure(subparsers) -> None:
 
 
 def _run_figure(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
