@@ -397,7 +397,6 @@ def _add_figure(subparsers) -> None:
 
 
 def _run_figure(args: argparse.Namespace) -> int:
-
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
     from gest_drake.systems.video_source import VideoSource
