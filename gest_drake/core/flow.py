@@ -23,6 +23,7 @@ import numpy as np
 from scipy import ndimage
 
 from gest_drake.core.camera import pixel_to_image
+from gest_drake.core.opencv_threads import single_threaded
 
 
 @dataclass(frozen=True)
@@ -167,6 +168,7 @@ def _frame_origin(width: int, height: int) -> tuple[float, float]:
     return float(x), float(y)
 
 
+@single_threaded
 def affine_flow_status(previous: np.ndarray, current: np.ndarray, mask: np.ndarray,
                        config: FlowConfig = FlowConfig()) -> tuple[np.ndarray, bool]:
     """Like :func:`affine_flow`, also telling whether the estimate is valid.

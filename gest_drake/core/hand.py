@@ -58,6 +58,7 @@ import cv2
 import numpy as np
 
 from gest_drake.core.camera import pixel_to_image
+from gest_drake.core.opencv_threads import single_threaded
 from gest_drake.errors import InvalidArgument
 
 N_RADII_GENES = 8
@@ -450,6 +451,7 @@ class HandTracker:
         return mask.view(bool)
 
     # ----- one frame -----
+    @single_threaded
     def step(self, frame_rgb: np.ndarray, state: TrackerState) -> tuple[HandObservation, TrackerState]:
         """Processes one frame; returns its observation and the next state (``state`` is not modified).
 
@@ -714,18 +716,21 @@ def _guided_filter(guide: np.ndarray, source: np.ndarray, radius: int, eps: floa
     guide *= np.float32(1.0 / 255.0)
     size = (2 * radius + 1, 2 * radius + 1)
 
-    def box(x):  # channels are filtered independently: one call for a stack gives each one's numbers
-        return cv2.boxFilter(x, cv2.CV_32F, size, borderType=cv2.BORDER_REFLECT)
+    def box(x):  # one call per array: cheaper than merging them into channels and splitting the result
+        return cv2.boxFilter(x, -1, size, borderType=cv2.BORDER_REFLECT)
 
-    mean_i, mean_p, mean_ip, mean_ii = cv2.split(box(cv2.merge([guide, source, guide * source, guide * guide])))
-    a = mean_ip
+    mean_i, mean_p = box(guide), box(source)
+    a = box(guide * source)
     a -= mean_i * mean_p
-    a /= mean_ii - mean_i * mean_i + np.float32(eps)
-    b = mean_p - a * mean_i
-    mean_a, mean_b = cv2.split(box(cv2.merge([a, b])))
-    out = mean_a
+    variance = box(guide * guide)
+    variance -= mean_i * mean_i
+    variance += np.float32(eps)
+    a /= variance
+    b = mean_p
+    b -= a * mean_i
+    out = box(a)
     out *= guide
-    out += mean_b
+    out += box(b)
     return out
 
 
