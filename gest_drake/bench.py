@@ -98,14 +98,16 @@ def _per_frame_ms(step, count: int, repeats: int = 3) -> float:
 
 def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
     """Milliseconds per frame of each perception stage's core, of the whole perception diagram (Drake
-    simulator included), and of OpenCV's DIS (medium preset) and Farneback dense optical flow, all on the
-    same frames: one rendered rotating take per size (about 70 frames)."""
+    simulator included), and of OpenCV's DIS (medium preset; with OpenCV's default threads and on one
+    thread) and Farneback dense optical flow, all on the same frames: one rendered rotating take per size
+    (about 70 frames)."""
     import cv2
 
     from gest_drake.core import flow as flow_core
     from gest_drake.core import mhi as mhi_core
     from gest_drake.core import neurons as neuron_core
     from gest_drake.core.hand import HandTracker
+    from gest_drake.core.opencv_threads import single_threaded
     from gest_drake.diagrams import build_perception_diagram, run_perception
     from gest_drake.systems.video_source import VideoSource
 
@@ -154,6 +156,10 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
             "whole perception diagram (simulation)": 1000 * _best_of(simulation_only, 3) / count,
             "whole perception diagram (incl. building it)": 1000 * _best_of(whole_diagram, 3) / count,
             "OpenCV DIS flow (medium)": _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count),
+            # The perception cores run OpenCV on one thread (gest_drake.core.opencv_threads): DIS on one
+            # thread too, for a per-core comparison beside OpenCV's default above.
+            "OpenCV DIS flow (medium), one thread": _per_frame_ms(
+                single_threaded(lambda k: dis.calc(grey[k - 1], grey[k], None)), count),
             "OpenCV Farneback flow": _per_frame_ms(
                 lambda k: cv2.calcOpticalFlowFarneback(grey[k - 1], grey[k], None, 0.5, 3, 15, 3, 5, 1.2, 0),
                 count),
