@@ -241,7 +241,8 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
 
     lower, upper = joint_limits(shared_arm_plant(X_WB)[0])
     visuomotor = builder.AddNamedSystem("visuomotor_map", VisuomotorMap(model.grnn, model.preset, height, neuron_shape,
-                                                                         lower, upper, fps))
+                                                                         lower, upper, fps,
+                                                                         gesture_grnns=model.gesture_grnns))
     builder.Connect(stages.history.GetOutputPort("histogram"), visuomotor.GetInputPort("histogram"))
     builder.Connect(stages.neurons.GetOutputPort("v1_mt"), visuomotor.GetInputPort("v1_mt"))
     builder.Connect(stages.flow.GetOutputPort("theta"), visuomotor.GetInputPort("theta"))
@@ -251,6 +252,8 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
     builder.Connect(stages.segmenter.GetOutputPort("hand_state"), classifier.GetInputPort("hand_state"))
     builder.Connect(stages.neurons.GetOutputPort("v1_mt"), classifier.GetInputPort("v1_mt"))
     builder.Connect(stages.history.GetOutputPort("histogram"), classifier.GetInputPort("histogram"))
+    # The map reads the verdict so far (a state output of the classifier: no algebraic loop).
+    builder.Connect(classifier.GetOutputPort("gesture"), visuomotor.GetInputPort("gesture"))
     if mode == "visuomotor":
         joints_port = visuomotor.GetOutputPort("joint_angles")
     else:

@@ -5,6 +5,8 @@ A model folder (written atomically, whole or not at all) holds:
 - ``manifest.json``: format "gest-drake-model", format version, preset, the hyperparameters, what it was
   trained on (dataset, takes, frames, image size) and the cross-validation scores;
 - ``grnn.npz``: the training rows (standardised features and joint angles) and sigma;
+- ``grnn_gesture_<g>.npz`` (default preset): the visuo-motor map of gesture g, trained on that gesture's
+  frames only (see :meth:`GestureModel.joint_angles`);
 - ``snn.npz``: the SNN's lateral weights (25 x 25);
 - ``som.npz``: the SOM's weights, node labels, feature scaling and rejection threshold;
 - ``knowledge.sqlite``: the knowledge database, created by the first ``imitate --mode trajectory``.
@@ -22,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake import __version__
-from gest_drake.core.features import (VISUOMOTOR_SMOOTHING, check_preset, frame_features, smooth_joint_angles,
-                                      take_feature_weights, take_features)
+from gest_drake.core.features import (VISUOMOTOR_SMOOTHING, check_preset, frame_features, running_take_features,
+                                      smooth_joint_angles, take_feature_weights, take_features)
 from gest_drake.core.grnn import GRNN, select_sigma
 from gest_drake.core.snn import SpikingGrid
 from gest_drake.core.som import SOMClassifier
@@ -100,12 +102,47 @@ class GestureModel:
     recogniser: GestureRecogniser
     info: dict = field(default_factory=dict)
     folder: Path | None = None
+    # gesture -> the GRNN trained on that gesture's frames only (default preset; empty for the paper's)
+    gesture_grnns: dict = field(default_factory=dict)
 
     # ---------------------------------------------------------------------------------------- use
 
     def joint_angles(self, observation: dict) -> np.ndarray:
-        """The GRNN's joint angles (T x 6) for every frame of an observation."""
-        return self.grnn.predict(observation_frame_features(self.preset, observation))
+        """The visuo-motor map's joint angles (T x 6) for every frame of an observation.
+
+        The paper preset: the GRNN of seed 000. The default preset maps frame k with the GRNN of the
+        gesture the classifier recognises after frames 0..k (:meth:`running_gestures`), falling back to
+        the GRNN of all gestures while it recognises none: a GRNN averages the training frames near the
+        query, and a frame of one gesture lies near frames of others (the hand passes the same places), so
+        the map of all gestures moves joints that the gesture itself keeps still. Frame by frame, as the
+        imitation diagram's VisuomotorMap does with the GestureClassifier's output.
+        """
+        features = observation_frame_features(self.preset, observation)
+        if not self.gesture_grnns:
+            return self.grnn.predict(features)
+        return self.map_joint_angles(features, self.running_gestures(observation))
+
+    def map_joint_angles(self, features: np.ndarray, gestures: np.ndarray) -> np.ndarray:
+        """Joint angles (T x 6) of per-frame GRNN features (T x F), each frame mapped by the GRNN of its
+        entry in ``gestures`` (T; 0 or a gesture without a GRNN of its own: the GRNN of all gestures)."""
+        features = np.atleast_2d(features)
+        gestures = np.broadcast_to(np.asarray(gestures, dtype=int), (len(features),))
+        q = np.empty((len(features), self.grnn.Y_.shape[1]))
+        plain = ~np.isin(gestures, list(self.gesture_grnns))
+        if plain.any():
+            q[plain] = self.grnn.predict(features[plain])
+        for gesture, grnn in self.gesture_grnns.items():
+            rows = gestures == gesture
+            if rows.any():
+                q[rows] = grnn.predict(features[rows])
+        return q
+
+    def running_gestures(self, observation: dict) -> np.ndarray:
+        """(T,) the gesture (0: unidentified) the classifier recognises after frames 0..k, for each k."""
+        rows = running_take_features(self.preset, observation_hand_state(observation), observation["direction"],
+                                     observation["histogram"], self.pulses(observation),
+                                     int(observation["image_size"][1]), float(observation["fps"]))
+        return self.recogniser.som.predict(rows).astype(int)
 
     def imitation_joint_angles(self, observation: dict, lower: np.ndarray, upper: np.ndarray,
                                raw: np.ndarray | None = None) -> np.ndarray:
@@ -161,19 +198,30 @@ class GestureModel:
             n_splits = min(5, len(observations))
             sigma, scores = select_sigma(X, Y, SIGMA_GRID, groups, n_splits=n_splits) if n_splits >= 2 else (1.0, {})
         grnn = GRNN(sigma=float(sigma)).fit(X, Y)
+        gesture_grnns, gesture_sigmas = {}, {}
+        if preset == "default":  # one GRNN per gesture, on its frames only (see joint_angles)
+            frame_labels = np.concatenate([np.full(len(q), int(g)) for q, g in zip(joint_angles, labels)])
+            for gesture in sorted(set(int(g) for g in labels)):
+                rows = frame_labels == gesture
+                n_splits = min(5, len(np.unique(groups[rows])))
+                sigma_g = (select_sigma(X[rows], Y[rows], SIGMA_GRID, groups[rows], n_splits=n_splits)[0]
+                           if n_splits >= 2 else sigma)
+                gesture_grnns[gesture] = GRNN(sigma=float(sigma_g)).fit(X[rows], Y[rows])
+                gesture_sigmas[str(gesture)] = float(sigma_g)
         sizes = {tuple(int(v) for v in o["image_size"]) for o in observations}
         if len(sizes) != 1:
             raise InvalidArgument("dataset", f"mixes image sizes {sorted(sizes)}; train on one size")
         image_size = sizes.pop()
         snn = SpikingGrid().fit([(o["centroid"], np.asarray(o["found"], bool)) for o in observations], image_size)
         recogniser = GestureRecogniser(preset, snn, None)  # type: ignore[arg-type]
-        model = cls(preset, grnn, recogniser)
+        model = cls(preset, grnn, recogniser, gesture_grnns=gesture_grnns)
         F = np.stack([model.take_features(o) for o in observations])
         side = som_side(len(observations))
         recogniser.som = SOMClassifier(rows=side, cols=side, seed=seed, reject_factor=SOM_REJECT_FACTOR,
                                        feature_weights=take_feature_weights(preset)).fit(F, np.asarray(labels, int))
         model.info = dict(info or {}, image_size=list(image_size), frames=int(len(X)), takes=len(observations),
                           grnn_sigma=float(sigma), grnn_cv_mse={str(k): float(v) for k, v in scores.items()},
+                          gesture_grnn_sigma=gesture_sigmas,
                           som=dict(rows=side, cols=side, seed=int(seed)))
         return model
 
@@ -186,9 +234,14 @@ class GestureModel:
             save_npz_atomic(temp / "grnn.npz", **grnn_arrays(self.grnn))
             save_npz_atomic(temp / "snn.npz", weights=self.recogniser.snn.weights_)
             save_npz_atomic(temp / "som.npz", **som_arrays(self.recogniser.som))
+            gestures = sorted(int(g) for g in self.gesture_grnns)
+            for gesture in gestures:
+                save_npz_atomic(temp / _gesture_grnn_file(gesture), **grnn_arrays(self.gesture_grnns[gesture]))
             write_json_atomic(temp / MANIFEST, dict(format=FORMAT, format_version=FORMAT_VERSION,
                                                     gest_drake=__version__, preset=self.preset, info=self.info,
-                                                    files=["grnn.npz", "snn.npz", "som.npz"]))
+                                                    gesture_grnns=gestures,
+                                                    files=["grnn.npz", "snn.npz", "som.npz"]
+                                                    + [_gesture_grnn_file(g) for g in gestures]))
         self.folder = folder
         return folder
 
@@ -203,13 +256,30 @@ class GestureModel:
             snn = SpikingGrid()
             snn.weights_ = _array(load_npz(folder / "snn.npz"), "weights", folder / "snn.npz", (25, 25))
             som = som_from_arrays(load_npz(folder / "som.npz"), folder / "som.npz")
-        except (KeyError, ValueError, InvalidArgument) as error:
+            gesture_grnns = {int(g): grnn_from_arrays(load_npz(folder / _gesture_grnn_file(int(g))))
+                             for g in _gesture_list(manifest, folder)}
+        except (KeyError, ValueError, TypeError, InvalidArgument) as error:
             raise GestDrakeError(f"{folder} holds a damaged model ({error}); train it again") from None
-        return cls(preset, grnn, GestureRecogniser(preset, snn, som), manifest.get("info", {}), folder)
+        for gesture, g in gesture_grnns.items():
+            if g.X_.shape[1] != grnn.X_.shape[1] or g.Y_.shape[1] != grnn.Y_.shape[1]:
+                raise GestDrakeError(f"{folder / _gesture_grnn_file(gesture)} does not match grnn.npz "
+                                     "(feature or joint count); train the model again")
+        return cls(preset, grnn, GestureRecogniser(preset, snn, som), manifest.get("info", {}), folder, gesture_grnns)
 
     @property
     def knowledge_path(self) -> Path | None:
         return None if self.folder is None else self.folder / KNOWLEDGE_FILE
+
+
+def _gesture_grnn_file(gesture: int) -> str:
+    return f"grnn_gesture_{int(gesture)}.npz"
+
+
+def _gesture_list(manifest: dict, folder: Path) -> list[int]:
+    gestures = manifest.get("gesture_grnns", [])
+    if not (isinstance(gestures, list) and all(isinstance(g, int) and 1 <= g <= 4 for g in gestures)):
+        raise GestDrakeError(f"{folder / MANIFEST}: gesture_grnns must list gestures 1-4, not {gestures!r}")
+    return gestures
 
 
 def read_model_manifest(folder: Path) -> dict:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gest_drake.core.features import (FRAME_FEATURES, TAKE_FEATURES, TakeSums, angle_distribution,
-                                      direction_distribution, frame_features, take_features)
+                                      direction_distribution, frame_features, running_take_features, take_features)
 from gest_drake.errors import InvalidArgument
 
 
@@ -75,6 +75,20 @@ def test_streaming_equals_the_whole_take_and_misses_are_skipped():
     np.testing.assert_allclose(sums.features("default"), whole, rtol=1e-12, atol=1e-14)
     assert whole.shape == (TAKE_FEATURES["default"],)
     np.testing.assert_allclose(take_features("paper", hand, direction, histogram, pulses, 120, 30.0), pulses.mean(axis=0))
+
+
+def test_running_features_are_those_of_each_prefix_of_the_take():
+    rng = np.random.default_rng(1)
+    T = 40
+    hand = _circle(T=T)
+    hand[rng.random(T) < 0.3, 0] = 0
+    direction, histogram, pulses = rng.random((T, 12)), rng.random((T, 36)), rng.integers(0, 2, (T, 25))
+    for preset in ("paper", "default"):
+        rows = running_take_features(preset, hand, direction, histogram, pulses, 120, 30.0)
+        assert rows.shape == (T, TAKE_FEATURES[preset])
+        for k in (0, 7, T - 1):  # row k: the take cut after frame k
+            expected = take_features(preset, hand[:k + 1], direction[:k + 1], histogram[:k + 1], pulses[:k + 1], 120, 30.0)
+            np.testing.assert_allclose(rows[k], expected, rtol=1e-12, atol=1e-14)
 
 
 def test_features_do_not_depend_on_the_image_size():

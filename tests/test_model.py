@@ -47,6 +47,30 @@ def _copy(model, tmp_path):
     return folder
 
 
+def test_default_model_maps_each_frame_with_the_grnn_of_the_gesture_recognised_so_far(small_model, small_dataset):
+    """Frame k goes to the GRNN trained on the frames of the gesture the classifier names after frames 0..k
+    (checked against the classifier run on each cut of the take), the GRNN of all gestures before that."""
+    from gest_drake.model import observation_frame_features
+
+    assert sorted(small_model.gesture_grnns) == [1, 2, 3, 4]
+    for gesture, grnn in small_model.gesture_grnns.items():  # each trained on its gesture's frames only
+        assert 0 < len(grnn.X_) < len(small_model.grnn.X_)
+    _, observations = _validation_observations(small_dataset)
+    observation = observations[0]
+    T = len(observation["found"])
+    features = observation_frame_features("default", observation)
+    q = small_model.joint_angles(observation)
+    gestures = small_model.running_gestures(observation)
+    assert gestures[-1] == small_model.classify(observation).gesture
+    for k in sorted({0, T // 3, T - 1} | set(np.flatnonzero(np.diff(gestures)) + 1)):
+        cut = {name: (value[:k + 1] if np.ndim(value) and len(value) == T else value)
+               for name, value in observation.items()}
+        gesture = small_model.classify(cut).gesture
+        assert gestures[k] == gesture
+        grnn = small_model.gesture_grnns.get(gesture, small_model.grnn)
+        np.testing.assert_allclose(q[k], grnn.predict(features[k:k + 1])[0], rtol=0, atol=1e-12)
+
+
 def test_damaged_foreign_and_newer_model_folders_are_clear_errors(small_model, tmp_path):
     folder = _copy(small_model, tmp_path)
     grnn = folder / "grnn.npz"
@@ -70,6 +94,16 @@ def test_damaged_foreign_and_newer_model_folders_are_clear_errors(small_model, t
     folder = _copy(small_model, tmp_path / "c")
     (folder / "som.npz").unlink()
     with pytest.raises(GestDrakeError, match="som.npz does not exist"):
+        GestureModel.load(folder)
+    folder = _copy(small_model, tmp_path / "d")
+    (folder / "grnn_gesture_2.npz").unlink()
+    with pytest.raises(GestDrakeError, match="grnn_gesture_2.npz does not exist"):
+        GestureModel.load(folder)
+    folder = _copy(small_model, tmp_path / "e")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest["gesture_grnns"] = [1, 7]
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(GestDrakeError, match="gesture_grnns must list gestures 1-4"):
         GestureModel.load(folder)
 
 

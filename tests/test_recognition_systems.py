@@ -45,8 +45,30 @@ def test_visuomotor_map_is_the_grnn_of_the_frame_features_clipped_and_smoothed(s
     np.testing.assert_allclose(system.GetOutputPort("joint_angles").Eval(context),
                                smooth_joint_angles(np.array(raws), 0.3)[-1], rtol=0, atol=1e-15)
     raw, smoothed = system.GetOutputPort("raw_joint_angles"), system.GetOutputPort("joint_angles")
-    assert all(system.HasDirectFeedthrough(i, raw.get_index()) for i in range(4))
-    assert not any(system.HasDirectFeedthrough(i, smoothed.get_index()) for i in range(4))
+    assert system.get_input_port(4).get_name() == "gesture"
+    assert all(system.HasDirectFeedthrough(i, raw.get_index()) for i in range(5))
+    assert not any(system.HasDirectFeedthrough(i, smoothed.get_index()) for i in range(5))
+
+
+def test_visuomotor_map_takes_the_grnn_of_the_recognised_gesture(small_model):
+    lower, upper = np.full(6, -np.pi), np.full(6, np.pi)
+    system = VisuomotorMap(small_model.grnn, "default", 120, SHAPE, lower, upper, 30.0,
+                           gesture_grnns=small_model.gesture_grnns)
+    context = system.CreateDefaultContext()
+    inputs = _inputs(np.random.default_rng(3))
+    for name, value in inputs.items():
+        system.GetInputPort(name).FixValue(context, AbstractValue.Make(value) if name == "v1_mt" else value)
+    row = frame_features("default", inputs["histogram"], direction_distribution(inputs["v1_mt"]),
+                         inputs["hand_state"], inputs["theta"], 120)[None]
+    raw = system.GetOutputPort("raw_joint_angles")
+    np.testing.assert_array_equal(raw.Eval(context), small_model.grnn.predict(row)[0])  # gesture port unconnected
+    outputs = {}
+    for gesture in (0, 1, 2, 3, 4):
+        system.GetInputPort("gesture").FixValue(context, [float(gesture), 5.0, 0.7])
+        grnn = small_model.gesture_grnns.get(gesture, small_model.grnn)
+        np.testing.assert_array_equal(raw.Eval(context), grnn.predict(row)[0])
+        outputs[gesture] = raw.Eval(context).copy()
+    assert len({tuple(outputs[g]) for g in (1, 2, 3, 4)}) == 4  # four different maps
 
 
 def test_gesture_classifier_accumulates_the_take_like_the_core(small_model):

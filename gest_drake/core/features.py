@@ -252,6 +252,21 @@ def take_features(preset: str, hand_state: np.ndarray, direction: np.ndarray, hi
                                 image_height, fps).features(preset)
 
 
+def running_take_features(preset: str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
+                          pulses: np.ndarray, image_height: int, fps: float) -> np.ndarray:
+    """(T, TAKE_FEATURES[preset]) the SOM input after frames 0..k, for every frame k: what a classifier
+    watching the take (gest_drake.systems.recognition.GestureClassifier) knows once it has seen frame k.
+    Row T - 1 equals :func:`take_features` of the whole take."""
+    hand_state = np.atleast_2d(np.asarray(hand_state, dtype=float))
+    angles = angle_distribution(histogram)
+    sums, rows = TakeSums.empty(), []
+    for k in range(len(hand_state)):  # a running sum: each frame adds to the previous frames' sums
+        sums = sums.add(hand_state[k:k + 1], direction[k:k + 1], angles[k:k + 1], pulses[k:k + 1],
+                        image_height, fps)
+        rows.append(sums.features(preset))
+    return np.array(rows).reshape(len(hand_state), TAKE_FEATURES[check_preset(preset)])
+
+
 def take_feature_weights(preset: str) -> np.ndarray | None:
     """Weights of the SOM's standardised features: each group (pulse sums, direction distribution, MST
     angle distribution, path descriptors, rhythm) gets the same total weight, 1 / sqrt(group size) per feature,

@@ -2,7 +2,8 @@
 SNN + SOM gesture classifier (seed 001, section 2.2).
 
 Timing (gest_drake.systems.timing): the perception outputs of frame k are ready from t_k + 0.2 / fps;
-the visuo-motor map's smoothing takes them at t_k + 0.25 / fps, the classifier at t_k + 0.3 / fps.
+the classifier takes them at t_k + 0.25 / fps, the visuo-motor map's smoothing (which reads the
+classifier's verdict) at t_k + 0.3 / fps.
 """
 
 from __future__ import annotations
@@ -25,25 +26,32 @@ class VisuomotorMap(LeafSystem):
     """GRNN from perception features to the arm's 6 joint angles, frame by frame (seed 000, sec. 2.2.3).
 
     Input ports (frame k's perception outputs): ``histogram`` (36), ``v1_mt`` (3 x 12 x N ndarray),
-    ``hand_state`` (4: found, x, y, area; image frame), ``theta`` (6). Output ports:
-        raw_joint_angles (6): the GRNN of frame k's features, clipped to the arm's limits (radians,
+    ``hand_state`` (4: found, x, y, area; image frame), ``theta`` (6); and ``gesture`` (3, the
+    GestureClassifier's output after frame k: [gesture 1-4 or 0, node, distance]; may stay unconnected).
+    Output ports:
+        raw_joint_angles (6): frame k's features mapped by ``gesture_grnns[gesture]`` (the GRNN of the
+            gesture recognised so far, gest_drake.model.GestureModel.joint_angles) or, with no such GRNN,
+            no gesture or the port unconnected, by ``grnn``; clipped to the arm's limits (radians,
             JOINT_NAMES order); direct feedthrough from the inputs only.
         joint_angles (6): their exponential moving average y_k = a raw_k + (1 - a) y_{k-1}
             (gest_drake.core.features.VISUOMOTOR_SMOOTHING; a = 1 is the raw output), a discrete state
-            updated at t_k + 0.25 / fps: frames 0..k from then, no direct feedthrough.
+            updated at t_k + 0.3 / fps: frames 0..k from then, no direct feedthrough.
     """
 
     def __init__(self, grnn, preset: str, image_height: int, neuron_shape: tuple, lower: np.ndarray,
-                 upper: np.ndarray, fps: float = 30.0, smoothing: float | None = None):
+                 upper: np.ndarray, fps: float = 30.0, smoothing: float | None = None,
+                 gesture_grnns: dict | None = None):
         super().__init__()
         self._grnn, self._preset, self._height = grnn, preset, int(image_height)
+        self._gesture_grnns = dict(gesture_grnns or {})
         self._lower, self._upper = np.asarray(lower, float), np.asarray(upper, float)
         self._alpha = VISUOMOTOR_SMOOTHING[preset] if smoothing is None else float(smoothing)
         self._histogram = self.DeclareVectorInputPort("histogram", 36)
         self._v1_mt = _responses_port(self, "v1_mt", neuron_shape)
         self._hand = self.DeclareVectorInputPort("hand_state", 4)
         self._theta = self.DeclareVectorInputPort("theta", 6)
-        inputs = {port.ticket() for port in (self._histogram, self._v1_mt, self._hand, self._theta)}
+        self._gesture = self.DeclareVectorInputPort("gesture", 3)
+        inputs = {port.ticket() for port in (self._histogram, self._v1_mt, self._hand, self._theta, self._gesture)}
         self._raw = self.DeclareVectorOutputPort("raw_joint_angles", BasicVector(6), self._calc_raw,
                                                  prerequisites_of_calc=inputs)
         # State: the smoothed joint angles and whether a frame has been taken yet.
@@ -57,7 +65,9 @@ class VisuomotorMap(LeafSystem):
         row = frame_features(self._preset, self._histogram.Eval(context),
                              direction_distribution(self._v1_mt.Eval(context)), self._hand.Eval(context),
                              self._theta.Eval(context), self._height)
-        q = self._grnn.predict(row[None, :])[0]
+        gesture = (int(round(self._gesture.Eval(context)[0]))
+                   if self._gesture_grnns and self._gesture.HasValue(context) else 0)
+        q = self._gesture_grnns.get(gesture, self._grnn).predict(row[None, :])[0]
         output.SetFromVector(np.clip(q, self._lower, self._upper))
 
     def _update(self, context, discrete_state) -> None:

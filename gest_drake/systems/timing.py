@@ -5,14 +5,16 @@ instant; a chain of stages updated together would lag one frame per stage. The s
 instead: frame k is shown from t_k = k / fps, the hand segmenter takes it at t_k + 0.1 / fps, the
 stateless stages after it (flow, neurons) follow at once as functions of its state, the motion history
 takes their responses at t_k + 0.2 / fps, the gesture classifier (SNN + running take sums) takes frame
-k's perception outputs at t_k + 0.3 / fps, and the video source ends the simulation at
-t_last + 0.9 / fps. So after t_k + 0.5 / fps every output of the diagram reflects frame k.
+k's perception outputs at t_k + 0.25 / fps, the visuo-motor map's smoothing (which maps frame k with the
+GRNN of the gesture recognised so far) takes the map's output at t_k + 0.3 / fps, and the video source
+ends the simulation at t_last + 0.9 / fps. So after t_k + 0.5 / fps every output of the diagram reflects
+frame k.
 """
 
 SEGMENT_OFFSET = 0.1   # fraction of the frame period: hand segmenter (and the frames it keeps)
 HISTORY_OFFSET = 0.2   # motion history image
-SMOOTH_OFFSET = 0.25   # the visuo-motor map's smoothed joint angles
-CLASSIFY_OFFSET = 0.3  # SNN and the gesture classifier's take sums
+CLASSIFY_OFFSET = 0.25  # SNN and the gesture classifier's take sums
+SMOOTH_OFFSET = 0.3     # the visuo-motor map's smoothed joint angles (after the classifier: it reads its verdict)
 READ_OFFSET = 0.5      # when a driver or logger reads the outputs of frame k
 END_OFFSET = 0.9       # the video source stops the simulation after the last frame
 
