@@ -222,10 +222,12 @@ def _add_train(subparsers) -> None:
         description="Observes the training takes of DATASET through the perception diagram and fits: the "
                     "GRNN visuo-motor map (per-frame features -> the demonstrator's 6 joint angles), the "
                     "5x5 SNN's Hebbian weights and the SOM gesture classifier. Writes MODEL_DIR atomically "
-                    "(manifest.json, grnn.npz, snn.npz, som.npz). Presets: 'paper' (Eq. 4 histogram, GRNN "
-                    "sigma 1, SOM on the SNN pulse sums, as in the papers) and 'default' (adds the V1/MT "
-                    "direction distribution, hand position, size and velocity to the GRNN with sigma by "
-                    "grouped cross-validation, and motion and path descriptors to the SOM).",
+                    "(manifest.json, grnn.npz, snn.npz, som.npz; grnn_gesture_<g>.npz with the default "
+                    "preset). Presets: 'paper' (Eq. 4 histogram, GRNN sigma 1, SOM on the SNN pulse sums, as "
+                    "in the papers) and 'default' (adds the V1/MT direction distribution, hand position, size "
+                    "and velocity to the GRNN with sigma by grouped cross-validation, one more GRNN per "
+                    "gesture that maps a frame once the classifier has recognised that gesture, and motion "
+                    "and path descriptors to the SOM).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("dataset", metavar="DATASET", help="a dataset folder (gest-drake dataset)")
     parser.add_argument("--out", required=True, metavar="MODEL_DIR", help="model folder to write")
@@ -247,7 +249,8 @@ def _run_train(args: argparse.Namespace) -> int:
     if not args.quiet:
         info = model.info
         print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes, {info['frames']} frames, "
-              f"GRNN sigma {info['grnn_sigma']:g}")
+              f"GRNN sigma {info['grnn_sigma']:g}"
+              + "".join(f", gesture {g}: {sigma:g}" for g, sigma in info.get("gesture_grnn_sigma", {}).items()))
     return 0
 
 
