@@ -33,7 +33,10 @@ from gest_drake.errors import GestDrakeError, InvalidArgument
 from gest_drake.store import atomic_directory, load_npz, read_json_object, save_npz_atomic, write_json_atomic
 
 FORMAT = "gest-drake-model"
-FORMAT_VERSION = 1
+# 2: the default preset's per-gesture GRNNs (grnn_gesture_<g>.npz). A version 1 folder still loads: it
+# has none, so its visuo-motor map is the GRNN of all gestures, as when it was trained.
+FORMAT_VERSION = 2
+OLDEST_READABLE_VERSION = 1
 MANIFEST = "manifest.json"
 KNOWLEDGE_FILE = "knowledge.sqlite"
 # Sigma grid of the default preset's grouped cross-validation (features are standardised, so sigma is in
@@ -295,8 +298,10 @@ def read_model_manifest(folder: Path) -> dict:
         raise GestDrakeError(f"{folder} is a model of format version {version!r}, written by gest-drake "
                              f"{manifest.get('gest_drake', '?')}; this gest-drake ({__version__}) reads up to "
                              f"{FORMAT_VERSION}: upgrade gest-drake or train the model again")
-    if version < FORMAT_VERSION:
+    if version < OLDEST_READABLE_VERSION:
         raise GestDrakeError(f"{folder} is a model of the older format version {version}; train it again")
+    if version < 2 and manifest.get("gesture_grnns"):
+        raise GestDrakeError(f"{path}: a format version {version} model lists gesture_grnns; train the model again")
     if manifest.get("preset") not in ("paper", "default"):
         raise GestDrakeError(f"{path} names no known preset ({manifest.get('preset')!r})")
     return manifest

@@ -99,6 +99,15 @@ def test_damaged_foreign_and_newer_model_folders_are_clear_errors(small_model, t
     (folder / "grnn_gesture_2.npz").unlink()
     with pytest.raises(GestDrakeError, match="grnn_gesture_2.npz does not exist"):
         GestureModel.load(folder)
+    folder = _copy(small_model, tmp_path / "v1")  # a version 1 folder: no per-gesture GRNNs, still readable
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest.update(format_version=1, gesture_grnns=[])
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    assert GestureModel.load(folder).gesture_grnns == {}
+    manifest["format_version"] = 0
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(GestDrakeError, match="older format version 0; train it again"):
+        GestureModel.load(folder)
     folder = _copy(small_model, tmp_path / "e")
     manifest = json.loads((folder / "manifest.json").read_text())
     manifest["gesture_grnns"] = [1, 7]
