@@ -253,6 +253,22 @@ def test_exact_gaussian_cycles_score_100_and_recover_parameters():
                                atol=1e-6)
 
 
+def test_a_recording_that_starts_and_ends_near_the_closest_point_scores_100():
+    """Cut the three exact cycles just after the first peak and just before the last one: the recording
+    starts with a retreat and ends with an approach, half cycles split off at the valleys (splitting only
+    between peaks would fit the first valley and the second peak with one Gaussian)."""
+    size, times, starts = _gaussian_cycles(GAUSSIAN_SPECS)
+    first_peak, last_peak = int(np.argmax(size[:starts[1]])), starts[2] + int(np.argmax(size[starts[2]:]))
+    cut = slice(first_peak + 2, last_peak - 2)
+    fit = metrics.closer_away_indicator(size[cut] ** 2, times[cut])
+    assert fit.reason == "" and fit.score == pytest.approx(100.0, abs=1e-6)
+    assert [c.start for c in fit.cycles] == [0, starts[1] - cut.start, starts[2] - cut.start]
+    # a plateau at the closest point with small wiggles on it is one cycle, not several
+    frames = np.arange(90.0)
+    plateau = 10.0 + 5.0 * np.exp(-(((frames - 45.0) / 14.0) ** 4)) + 0.05 * np.sin(frames * 1.7)
+    assert len(metrics.closer_away_indicator(plateau ** 2).cycles) == 1
+
+
 def test_single_cycle_without_times_uses_frames():
     frames = np.arange(60.0)
     size = 15.0 + 10.0 * np.exp(-((frames - 31.0) ** 2) / (2 * 6.0**2))

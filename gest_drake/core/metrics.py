@@ -53,8 +53,11 @@ Closer/away (:func:`closer_away_indicator`). The hand's apparent size is taken a
 apparent area (``hand_area_px``): a length proportional to 1 / depth, and variance-stabilised (the
 segmentation error of the area grows with the contour, i.e. with sqrt(area), so the error of sqrt(area)
 is about constant and plain least squares fits it fairly). The series is split into approach-and-retreat
-cycles at the minimum of size between consecutive peaks (find_peaks, prominence ``peak_prominence`` x
-the size range; the minimum's sample starts the next cycle), and each cycle of at least
+cycles at every valley of the size (find_peaks of -size, prominence ``peak_prominence`` x the size range;
+the valley's sample starts the next cycle), so a recording that starts or ends near the hand's closest
+point begins or ends with a half cycle (splitting only between consecutive peaks folded that half cycle
+into the next one, a valley and a peak that no one Gaussian fits: the demonstrator's own hand scored 75
+on the default dataset, 98 with the valleys), and each cycle of at least
 ``min_cycle_points`` samples is fitted by scipy.optimize.curve_fit with
 ``s(t) = a + b exp(-(t - t0)^2 / (2 w^2))`` (b >= 0, w > 0, t0 within the cycle's span widened by half
 its duration so that a half cycle at the recording's edge still fits). R^2 is pooled over the cycles as
@@ -777,9 +780,10 @@ def closer_away_indicator(size: np.ndarray, times: np.ndarray | None = None,
     linear_size = np.sqrt(area)
     if _is_negligible(float(np.ptp(linear_size)), float(np.max(linear_size))):
         return GaussianFit((), 0.0, 0.0, 0.0, "the hand size does not change")
-    peaks, _ = scipy.signal.find_peaks(linear_size, prominence=config.peak_prominence * float(np.ptp(linear_size)))
-    # The minimum between consecutive peaks starts the next cycle.
-    boundaries = np.array([a + int(np.argmin(linear_size[a:b])) for a, b in zip(peaks[:-1], peaks[1:])], dtype=int)
+    # Every valley of the size (the hand at its farthest) starts the next cycle, including the valleys
+    # before the first peak and after the last one: a recording that starts or ends near the hand's
+    # closest point then begins or ends with a half cycle instead of folding it into its neighbour.
+    boundaries, _ = scipy.signal.find_peaks(-linear_size, prominence=config.peak_prominence * float(np.ptp(linear_size)))
     bounds = _segment_bounds(boundaries, len(linear_size), config.min_cycle_points)
     if not bounds:
         return GaussianFit((), 0.0, 0.0, 0.0, f"no cycle has {config.min_cycle_points} points")
