@@ -34,12 +34,38 @@ def test_pure_image_translation_is_a_pure_x_z_translation_at_the_derived_scale()
 
 def test_four_times_the_area_halves_the_distance_and_moves_the_target_towards_the_camera():
     area = np.array([400.0] * 5 + [1600.0] * 2)
-    # The same scale with three times the reach, so that the 0.7 m step is not pulled inside the reach.
-    roomy = RetargetConfig(robot_reach_m=3 * 0.64, human_reach_m=3 * 0.73)
+    # The same scale with three times the reach, so that the 0.7 m step is not pulled inside the reach;
+    # depth_gain 1: every change of size read as distance.
+    roomy = RetargetConfig(robot_reach_m=3 * 0.64, human_reach_m=3 * 0.73, depth_gain=1.0)
     path = retarget_hand_path(np.zeros((7, 2)), area, np.ones(7, bool), SIZE, config=roomy)
     # Median area 400 is the nominal 1.6 m; 4x the area is 1.6 * sqrt(1/4) = 0.8 m: 0.8 m closer (-y).
     np.testing.assert_allclose(path.targets_base[5:] - CENTRE, [[0.0, -0.8 * SCALE, 0.0]] * 2, atol=1e-12)
     np.testing.assert_allclose(path.targets_base[:5], np.tile(CENTRE, (5, 1)), atol=1e-12)
+
+
+def test_the_depth_gain_reads_part_of_the_size_change_as_distance():
+    area = np.array([400.0] * 5 + [1600.0] * 2)
+    # Default gain 0.25: 4x the area is 1.6 * 4^(-0.125) = 1.3454 m, 0.2546 m closer (by hand).
+    path = retarget_hand_path(np.zeros((7, 2)), area, np.ones(7, bool), SIZE)
+    assert RetargetConfig().depth_gain == 0.25
+    np.testing.assert_allclose(path.targets_base[5:] - CENTRE, [[0.0, (1.6 * 4 ** -0.125 - 1.6) * SCALE, 0.0]] * 2,
+                               atol=1e-12)
+    assert (1.6 * 4 ** -0.125 - 1.6) == pytest.approx(-0.2546, abs=1e-4)
+    # Gain 0: the size does not move the hand at all.
+    still = retarget_hand_path(np.zeros((7, 2)), area, np.ones(7, bool), SIZE, config=RetargetConfig(depth_gain=0.0))
+    np.testing.assert_allclose(still.targets_base, np.tile(CENTRE, (7, 1)), atol=1e-12)
+
+
+def test_the_whole_size_change_is_kept_as_log_size_and_interpolated():
+    area = np.array([np.nan, 100.0, 400.0, np.nan, 1600.0, 400.0, np.nan])
+    found = np.isfinite(area)
+    path = retarget_hand_path(np.zeros((7, 2)), np.where(found, area, 1.0), found, SIZE)
+    # Median of the found areas 400: log sqrt(A / 400) = -log 2, 0, (gap), log 2, 0, held at the ends.
+    half = np.log(2.0)
+    np.testing.assert_allclose(path.log_size, [-half, -half, 0.0, half / 2, half, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(path.targets_with_size, np.column_stack([path.targets_world, path.log_size]))
+    never = retarget_hand_path(np.zeros((3, 2)), np.ones(3), np.zeros(3, bool), SIZE)
+    np.testing.assert_array_equal(never.log_size, np.zeros(3))
 
 
 def test_missing_frames_are_interpolated_and_the_edges_held():
@@ -64,7 +90,7 @@ def test_far_targets_are_pulled_radially_inside_the_reach():
     rng = np.random.default_rng(4)
     centroid = rng.uniform(-400, 400, size=(50, 2))  # far beyond the image: metres away once scaled
     area = rng.uniform(20, 3000, size=50)
-    path = retarget_hand_path(centroid, area, np.ones(50, bool), SIZE)
+    path = retarget_hand_path(centroid, area, np.ones(50, bool), SIZE, config=RetargetConfig(depth_gain=1.0))
     radius = np.linalg.norm(path.targets_base, axis=1)
     assert np.all(radius <= 0.95 * 0.64 + 1e-12)
     assert np.sum(np.isclose(radius, 0.95 * 0.64)) > 10  # most were out of reach and now sit on the limit
@@ -98,6 +124,10 @@ def test_bad_input_is_refused():
         assert caught.value.argument == argument
     with pytest.raises(InvalidArgument, match="workspace_centre"):
         retarget_hand_path(**ok, config=RetargetConfig(workspace_centre=(0.0, -0.9, 0.0)))
+    for gain in (-0.1, 1.5, np.nan):
+        with pytest.raises(InvalidArgument) as caught:
+            retarget_hand_path(**ok, config=RetargetConfig(depth_gain=gain))
+        assert caught.value.argument == "depth_gain"
 
 
 def test_shoulder_anchored_targets_are_measured_from_the_shoulder():

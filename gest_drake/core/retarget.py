@@ -5,15 +5,23 @@ shoulder facing -y too (gest_drake.robot.kinematics.DEFAULT_ROBOT_BASE). So, wit
 
     image x (right)        -> robot +x:  dx = s * (x_t - median x) * m_per_px
     image y (up)           -> robot +z:  dz = s * (y_t - median y) * m_per_px
-    hand closer (bigger)   -> robot -y:  dy = s * (d_t - d_0),   d_t = d_0 sqrt(A_ref / A_t)
+    hand closer (bigger)   -> robot -y:  dy = s * (d_t - d_0),   d_t = d_0 (A_ref / A_t)^(g / 2)
 
 with d_0 the nominal person distance, A_ref the median hand area over the found frames (the hand is taken
-to be at d_0 at its median size: apparent area falls with the square of distance), m_per_px = d_0 /
+to be at d_0 at its median size: apparent area falls with the square of distance), g the depth gain
+(``RetargetConfig.depth_gain``: the share of the change of log apparent size that is a change of
+distance; the rest is the hand turning, e.g. the palm towards the camera or edge on), m_per_px = d_0 /
 focal_px the size of a pixel at d_0, and s = robot_reach / human_reach, so that the human's arm span maps
 onto the robot's. The path is centred on its median image position and placed at ``workspace_centre``
 (robot base frame). Frames where the hand was not found are filled by linear interpolation between the
 found neighbours (edges held at the first / last found value); targets farther than ``reach_fraction`` x
 robot reach from the shoulder (the base origin) are pulled radially onto that sphere.
+
+Why g < 1: a hand is a flat ellipsoid (models/demonstrator.sdf: 4 x 9 x 17 cm), so turning it changes its
+apparent area by up to a factor 4 at a fixed distance. Reading every change of size as distance (g = 1)
+sent the robot's hand up to 1 m back for a palm turned edge on (fanning, the retracted phase of
+closer/away): past the reach, behind its own forearm, where the camera loses the mitt. The planner
+(gest_drake.imitation) reproduces the rest of the size change by turning the robot's mitt instead.
 
 Lateral motion uses the nominal distance, not d_t: the area is the noisiest measurement of the
 segmentation, and letting it scale x and z as well would turn area noise into lateral jitter.
@@ -62,6 +70,13 @@ class RetargetConfig:
     workspace_centre: tuple = (0.0, -0.25, -0.2)
     # Pull targets inside the reach, with a margin that keeps the arm off its straight-arm singularity.
     reach_fraction: float = 0.95
+    # Share of the change of log apparent hand size read as a change of distance (module doc; ours, the
+    # papers do not map size to depth). Measured on the 48 training takes of the default dataset
+    # (/tmp/ds_default, gestures 1-4) from the demonstrator's ground truth: the least-squares slope of
+    # log(depth / median depth) on -log(sqrt(area / median area)) over all frames is 0.245 (per gesture:
+    # greeting 0.44, fanning 0.16, rotating -0.04, closer/away 0.45). A single slope for all gestures
+    # because the retargeting runs before, and independently of, the classifier's verdict.
+    depth_gain: float = 0.25
     # Where the person's shoulder appears, image frame divided by the image height (x, y), or None.
     # None: the path is centred on its median and placed at workspace_centre (shape only). Given: image
     # x and y are measured from the shoulder, so the robot's hand lands where the person's did relative
@@ -80,6 +95,8 @@ class RetargetConfig:
         centre = np.asarray(self.workspace_centre, dtype=float)
         if centre.shape != (3,) or not np.all(np.isfinite(centre)):
             raise InvalidArgument("workspace_centre", "must be 3 finite coordinates (metres, robot base frame)")
+        if not (np.isfinite(self.depth_gain) and 0.0 <= self.depth_gain <= 1.0):
+            raise InvalidArgument("depth_gain", f"must be in [0, 1], not {self.depth_gain!r}")
         if not (np.isfinite(self.reach_fraction) and 0.0 < self.reach_fraction <= 1.0):
             raise InvalidArgument("reach_fraction", f"must be in (0, 1], not {self.reach_fraction!r}")
         if self.shoulder_image is not None:
@@ -110,11 +127,21 @@ class RetargetedPath:
         targets_world: (T, 3) the same targets in the world frame (X_WB applied).
         valid: (T,) True where the hand was observed; False where the target was interpolated or, if the
             hand was never found, set to the workspace centre.
+        log_size: (T,) the observed hand's apparent size relative to its median, log(sqrt(A_t / A_ref)),
+            all of it (the depth takes only ``depth_gain`` of it): what the planner asks the robot's hand
+            to look like (gest_drake.imitation). Interpolated as the targets are; 0 if never found.
     """
 
     targets_base: np.ndarray
     targets_world: np.ndarray
     valid: np.ndarray
+    log_size: np.ndarray | None = None
+
+    @property
+    def targets_with_size(self) -> np.ndarray:
+        """(T, 4): ``targets_world`` and ``log_size`` side by side (gest_drake.imitation.plan_trajectory)."""
+        size = np.zeros(len(self.targets_world)) if self.log_size is None else self.log_size
+        return np.column_stack([self.targets_world, size])
 
 
 def _check_path(centroid_px, area_px, found, image_size):
@@ -165,11 +192,12 @@ def retarget_hand_path(centroid_px, area_px, found, image_size, X_WB=None,
     num = found.size
     if not found.any():
         targets = np.broadcast_to(centre, (num, 3)).copy()
+        log_size = np.zeros(num)
     else:
         seen = np.flatnonzero(found)
         xy = centroid[seen]
         metres = config.scale * config.metres_per_pixel(height)
-        distance = config.nominal_distance_m * np.sqrt(np.median(area[seen]) / area[seen])
+        distance = config.nominal_distance_m * (np.median(area[seen]) / area[seen]) ** (0.5 * config.depth_gain)
         if config.shoulder_image is None:
             origin, base = np.median(xy, axis=0), centre
         else:  # measured from the shoulder, which is the robot's base origin
@@ -182,9 +210,10 @@ def retarget_hand_path(centroid_px, area_px, found, image_size, X_WB=None,
         frames = np.arange(num)
         # np.interp holds the first / last found value beyond the ends: the "edges held" of the doc.
         targets = base + np.column_stack([np.interp(frames, seen, offsets[:, k]) for k in range(3)])
+        log_size = np.interp(frames, seen, 0.5 * np.log(area[seen] / np.median(area[seen])))
     limit = config.reach_fraction * config.robot_reach_m
     radius = np.linalg.norm(targets, axis=1)
     too_far = radius > limit
     targets[too_far] *= (limit / radius[too_far])[:, None]
     world = targets @ X[:3, :3].T + X[:3, 3]
-    return RetargetedPath(targets_base=targets, targets_world=world, valid=found.copy())
+    return RetargetedPath(targets_base=targets, targets_world=world, valid=found.copy(), log_size=log_size)
