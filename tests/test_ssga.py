@@ -206,3 +206,60 @@ def test_cost_bad_input(path16):
 def test_config_is_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         SSGA2Config().population = 10
+
+
+# ----- the apparent-size column (ours, beside Eq. 4) -----
+def arm_fk_with_size(q: np.ndarray) -> np.ndarray:
+    """arm_fk and, as a stand-in for the log apparent size, the wrist pronation angle (a joint that turns
+    the hand without moving it much)."""
+    q = np.asarray(q, float)
+    return np.column_stack([arm_fk(q), q[:, 4]])
+
+
+def test_cost_with_a_size_column_adds_the_weighted_log_size_error():
+    # The hanging arm (end effector at (0, 0, -0.64)) with pronation 0.3 against targets 0.1 m off in z
+    # and log sizes 0.1 and 0.5: e = 0.1 + w |0.3 - 0.1| and 0.1 + w |0.3 - 0.5|.
+    q = np.zeros((1, 2, 6))
+    q[0, :, 4] = 0.3
+    targets = np.array([[0.0, 0.0, -0.54, 0.1], [0.0, 0.0, -0.74, 0.5]])
+    f_p, f_d = cost_terms(q, targets, arm_fk_with_size, size_weight=0.5)
+    np.testing.assert_allclose(f_p, [0.1 + 0.5 * 0.2], atol=1e-12)
+    np.testing.assert_allclose(f_d, [0.0], atol=1e-15)
+    np.testing.assert_allclose(cost(q, targets, arm_fk_with_size, mu=1.0, size_weight=0.0), [0.1], atol=1e-12)
+
+
+def test_the_size_column_is_followed_with_the_redundant_joints(path16):
+    truth, _ = path16
+    truth = truth.copy()
+    truth[:, 4] = 0.5 * np.sin(np.linspace(0, 2 * np.pi, len(truth)))  # the hand turns as it moves
+    targets = arm_fk_with_size(truth)
+    start = truth.copy()
+    start[:, 4] = 0.0  # a seed that goes the right way but never turns the hand
+    # A weight that makes the 0.3 "log size" error of the start cost 0.3 m: the size is to be followed.
+    config = SSGA2Config(evaluations_per_configuration=300, size_weight=1.0)
+    start_size_error = np.abs(start[:, 4] - targets[:, 3]).mean()
+    with_size = ssga2(targets, arm_fk_with_size, LOWER, UPPER, seeds=[start], config=config, seed=1)
+    without = ssga2(targets[:, :3], arm_fk, LOWER, UPPER, seeds=[start], config=config, seed=1)
+    assert with_size.f_s < 0.3 * start_size_error  # 0.32 rad at the start
+    assert without.f_s == 0.0  # no size column: nothing to report
+    assert np.abs(without.best[:, 4] - targets[:, 3]).mean() > 0.5 * start_size_error
+    assert with_size.f_p < 0.02  # and the path is still followed (it spans 34 x 17 x 45 cm)
+    # The reported parts are the best trajectory's, recomputed here.
+    reached = arm_fk_with_size(with_size.best)
+    assert with_size.f_p == pytest.approx(np.linalg.norm(reached[:, :3] - targets[:, :3], axis=1).mean(), abs=1e-12)
+    assert with_size.f_s == pytest.approx(np.abs(reached[:, 3] - targets[:, 3]).mean(), abs=1e-12)
+    assert with_size.best_cost == pytest.approx(
+        with_size.f_p + config.size_weight * with_size.f_s + config.mu * with_size.f_d, abs=1e-12)
+
+
+def test_bad_size_column_input(path16):
+    _, targets = path16
+    targets4 = np.column_stack([targets, np.zeros(len(targets))])
+    config = SSGA2Config(evaluations_per_configuration=20)
+    for bad_targets, fk, argument in ((np.zeros((16, 5)), arm_fk, "targets"),
+                                      (targets4, arm_fk, "forward_kinematics")):
+        with pytest.raises(InvalidArgument) as info:
+            ssga2(bad_targets, fk, LOWER, UPPER, config=config)
+        assert info.value.argument == argument
+    with pytest.raises(InvalidArgument, match="size_weight"):
+        ssga2(targets4, arm_fk_with_size, LOWER, UPPER, config=SSGA2Config(size_weight=-1.0))

@@ -13,6 +13,18 @@ The paper's f_p is "the distance between the human hand position and the positio
 end-effector"; we take the mean over the T configurations (not the sum), so f_p reads as a tracking
 error in metres whatever T is. mu is ours (the paper gives none); see :class:`SSGA2Config`.
 
+Apparent size (ours, beside the paper's Eq. 4). The observer (a camera; seed 000's poll, our automated
+observer) sees the hand's image position and its apparent size, and a point target leaves the hand's
+orientation, hence its apparent size, to the 3 redundant degrees of freedom. ``targets`` may carry a
+fourth column, the log of the hand's apparent size (any constant offset), with ``forward_kinematics``
+then returning the same fourth column for the robot's hand (e.g. the projected area of its mitt,
+gest_drake.imitation); the per-configuration tracking error becomes
+
+    e_t = ||FK(q_t)[:3] - target_t[:3]|| + size_weight * |FK(q_t)[3] - target_t[3]|,
+
+f_p = (1 / T) sum_t e_t, and :class:`SSGA2Result` reports the two parts apart (``f_p`` the mean
+distance, ``f_s`` the mean log-size error). With 3 columns this is the paper's f_p exactly.
+
 Chromosome. All joint variables of the T intermediate configurations (seed 001 Fig. 4, Table 1: 4T for
 the paper's 4-DOF arm, 6T for ours), one member = one (T, 6) array.
 
@@ -97,6 +109,11 @@ class SSGA2Config:
     # on one joint of one configuration costs 2e-4, as much as a 1.8 cm error there (T = 90), which keeps
     # the 3 redundant degrees of freedom from wandering.
     mu: float = 0.01
+    # --- apparent size (ours, not in seed 001; module doc): metres of end-effector distance that one unit
+    # of log apparent-size error costs. 0.1: a 10 % size error (0.1 in log) costs as much as a 1 cm
+    # miss, the tracking error the position term already achieves (mean f_p 2.4 cm, evaluation report),
+    # so the size is matched with the redundant joints without giving up the path.
+    size_weight: float = 0.1
     # --- seed 001 Eq. 3: beta_j, the spread of the initial population around a seed (radians, ours;
     # a seeded second trial ended within 5 % of the same cost for beta from 0 to 0.2, measured at T = 30) ---
     init_beta: tuple[float, ...] = (0.05, 0.05, 0.05, 0.05, 0.05, 0.05)
@@ -128,6 +145,8 @@ class SSGA2Config:
                 bad(f"{name} must lie in [0, 1], not {value}")
         if not (np.isfinite(self.mu) and self.mu >= 0.0):
             bad(f"mu must be finite and non-negative, not {self.mu}")
+        if not (np.isfinite(self.size_weight) and self.size_weight >= 0.0):
+            bad(f"size_weight must be finite and non-negative, not {self.size_weight}")
         if self.mutation_window < 1:
             bad(f"mutation_window must be at least 1, not {self.mutation_window}")
         for name in ("init_beta", "mutation_sigma"):
@@ -145,6 +164,7 @@ class SSGA2Result:
         best_cost: its cost f = f_p + mu * f_d.
         f_p: its mean end-effector distance to the targets (metres).
         f_d: its sum of squared joint steps (radians^2).
+        f_s: its mean absolute log apparent-size error (0 without a size column; module doc).
         evaluations: (n,) evaluations used after the initial population and after each step.
         best_cost_curve: (n,) the best cost at those points (non-increasing; seed 001 Fig. 8).
         n_evaluations: total evaluations used (``evaluations_per_configuration * T``).
@@ -157,20 +177,38 @@ class SSGA2Result:
     evaluations: np.ndarray
     best_cost_curve: np.ndarray
     n_evaluations: int
+    f_s: float = 0.0
 
 
 # ----- cost (Eq. 4) -----
-def _position_errors(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKinematics) -> np.ndarray:
-    """||FK(q_t) - target_t|| of (N, T, 6) trajectories, one batched FK call; (N, T)."""
-    n, steps = q.shape[:2]
-    positions = np.asarray(forward_kinematics(q.reshape(-1, N_JOINTS)), dtype=float)
-    if positions.shape != (n * steps, 3):
-        raise InvalidArgument("forward_kinematics", f"must map (N, 6) joint angles to (N, 3) positions, "
-                                                    f"returned shape {positions.shape} for N = {n * steps}")
-    errors = np.linalg.norm(positions.reshape(n, steps, 3) - targets[None], axis=2)
-    if not np.all(np.isfinite(errors)):
+def _split_errors(reached: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(distance, |log-size error|) of (..., C) FK outputs against (..., C) targets; the size part is 0
+    with C = 3."""
+    offset = reached - targets
+    distance = np.sqrt(np.einsum("...j,...j->...", offset[..., :3], offset[..., :3]))
+    size = np.abs(offset[..., 3]) if targets.shape[-1] == 4 else np.zeros_like(distance)
+    return distance, size
+
+
+def _evaluate_fk(forward_kinematics: ForwardKinematics, q: np.ndarray, columns: int) -> np.ndarray:
+    """forward_kinematics of (N, 6) configurations, checked to be (N, columns) and finite."""
+    reached = np.asarray(forward_kinematics(q), dtype=float)
+    if reached.shape != (len(q), columns):
+        raise InvalidArgument("forward_kinematics", f"must map (N, 6) joint angles to (N, {columns}) positions"
+                                                    f"{' and log sizes' if columns == 4 else ''}, returned shape "
+                                                    f"{reached.shape} for N = {len(q)}")
+    if not np.all(np.isfinite(reached)):
         raise InvalidArgument("forward_kinematics", "returned NaN or infinite positions")
-    return errors
+    return reached
+
+
+def _position_errors(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKinematics,
+                     size_weight: float = 0.0) -> np.ndarray:
+    """Per-configuration tracking errors e_t (module doc) of (N, T, 6) trajectories, one batched FK call; (N, T)."""
+    n, steps = q.shape[:2]
+    reached = _evaluate_fk(forward_kinematics, q.reshape(-1, N_JOINTS), targets.shape[1])
+    distance, size = _split_errors(reached.reshape(n, steps, -1), targets[None])
+    return distance + size_weight * size
 
 
 def _step_squares(q: np.ndarray) -> np.ndarray:
@@ -184,16 +222,20 @@ def _smoothness(q: np.ndarray) -> np.ndarray:
     return _step_squares(q).sum(axis=1)
 
 
-def cost_terms(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKinematics) -> tuple[np.ndarray, np.ndarray]:
+def cost_terms(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKinematics,
+               size_weight: float = SSGA2Config.size_weight) -> tuple[np.ndarray, np.ndarray]:
     """The two terms of Eq. 4 for a population of trajectories.
 
     Args:
         q: (P, T, 6) trajectories (radians); a single (T, 6) trajectory is accepted as P = 1.
-        targets: (T, 3) hand path (metres).
-        forward_kinematics: maps (N, 6) joint angles to (N, 3) end-effector positions (metres).
+        targets: (T, 3) hand path (metres), or (T, 4) with the log apparent size (module doc).
+        forward_kinematics: maps (N, 6) joint angles to (N, 3) end-effector positions (metres), or to
+            (N, 4) with the log apparent size when ``targets`` has 4 columns.
+        size_weight: metres per unit of log-size error (4-column targets only).
 
     Returns:
-        (f_p, f_d), each (P,): mean end-effector distance (metres) and sum of squared joint steps (rad^2).
+        (f_p, f_d), each (P,): mean tracking error (metres; with 3 columns the mean end-effector distance)
+        and sum of squared joint steps (rad^2).
     """
     targets = _check_targets(targets)
     q = np.asarray(q, dtype=float)
@@ -203,20 +245,22 @@ def cost_terms(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKi
         raise InvalidArgument("q", f"must be (P, {targets.shape[0]}, {N_JOINTS}) trajectories, not shape {q.shape}")
     if not np.all(np.isfinite(q)):
         raise InvalidArgument("q", "must not contain NaN or infinite joint angles")
-    return _position_errors(q, targets, forward_kinematics).mean(axis=1), _smoothness(q)
+    return _position_errors(q, targets, forward_kinematics, size_weight).mean(axis=1), _smoothness(q)
 
 
-def cost(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKinematics, mu: float = SSGA2Config.mu) -> np.ndarray:
+def cost(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKinematics, mu: float = SSGA2Config.mu,
+         size_weight: float = SSGA2Config.size_weight) -> np.ndarray:
     """Eq. 4 cost ``f_p + mu * f_d`` of each trajectory of a population, (P,); see :func:`cost_terms`."""
-    f_p, f_d = cost_terms(q, targets, forward_kinematics)
+    f_p, f_d = cost_terms(q, targets, forward_kinematics, size_weight)
     return f_p + mu * f_d
 
 
 # ----- input checks -----
 def _check_targets(targets) -> np.ndarray:
     targets = np.asarray(targets, dtype=float)
-    if targets.ndim != 2 or targets.shape[1] != 3:
-        raise InvalidArgument("targets", f"must be a (T, 3) path in metres, not shape {targets.shape}")
+    if targets.ndim != 2 or targets.shape[1] not in (3, 4):
+        raise InvalidArgument("targets", f"must be a (T, 3) path in metres (or (T, 4) with log sizes), not shape "
+                                         f"{targets.shape}")
     if targets.shape[0] == 0:
         raise InvalidArgument("targets", "must hold at least one position (T = 0)")
     if not np.all(np.isfinite(targets)):
@@ -267,9 +311,11 @@ def ssga2(targets: np.ndarray, forward_kinematics: ForwardKinematics, lower: np.
     """Generates an imitation trajectory by SSGA-2 (seed 001, sec. 2.3; see the module docstring).
 
     Args:
-        targets: (T, 3) hand path to follow (metres, world frame).
+        targets: (T, 3) hand path to follow (metres, world frame); or (T, 4) with the log apparent hand
+            size per configuration (module doc).
         forward_kinematics: maps (N, 6) joint angles (radians) to (N, 3) end-effector positions (metres,
-            same frame as ``targets``); called with a batch of configurations per step.
+            same frame as ``targets``), or (N, 4) with the log apparent size for 4-column targets; called
+            with a batch of configurations per step.
         lower: (6,) lower joint limits (radians).
         upper: (6,) upper joint limits (radians).
         seeds: (T, 6) trajectories to start from, best first: the knowledge database's previous best
@@ -290,7 +336,7 @@ def ssga2(targets: np.ndarray, forward_kinematics: ForwardKinematics, lower: np.
     lower, upper = _check_limits(lower, upper)
     seeds = _check_seeds(seeds, targets.shape[0], lower, upper)
     steps = targets.shape[0]
-    size, mu = config.population, float(config.mu)
+    size, mu, size_weight = config.population, float(config.mu), float(config.size_weight)
     budget = config.evaluations_per_configuration * steps
     if budget < size:
         raise InvalidArgument("config", f"evaluations_per_configuration x T ({budget}) must cover the population ({size})")
@@ -299,7 +345,7 @@ def ssga2(targets: np.ndarray, forward_kinematics: ForwardKinematics, lower: np.
     pop = _initial_population(seeds, steps, lower, upper, config, rng)
     # Caches per member: end-effector error of each configuration (P, T) and squared joint step between
     # consecutive configurations (P, T - 1); an offspring inherits them and recomputes what it changed.
-    err = _position_errors(pop, targets, forward_kinematics)
+    err = _position_errors(pop, targets, forward_kinematics, size_weight)
     gaps = _step_squares(pop)
     fit = err.sum(axis=1) / steps + mu * gaps.sum(axis=1)
     used = size
@@ -346,8 +392,8 @@ def ssga2(targets: np.ndarray, forward_kinematics: ForwardKinematics, lower: np.
         stale[r, k + 1] = True
 
         # incremental evaluation: forward kinematics of the moved configurations only
-        offset = np.asarray(forward_kinematics(moved), dtype=float) - targets[k]
-        child_err[r, k] = np.sqrt(np.einsum("ij,ij->i", offset, offset))
+        distance, size_error = _split_errors(_evaluate_fk(forward_kinematics, moved, targets.shape[1]), targets[k])
+        child_err[r, k] = distance + size_weight * size_error
         g_r, g_t = np.nonzero(stale[:, 1:-1])
         jump = child[g_r, g_t + 1] - child[g_r, g_t]
         child_gaps[g_r, g_t] = np.einsum("ij,ij->i", jump, jump)
@@ -367,6 +413,11 @@ def ssga2(targets: np.ndarray, forward_kinematics: ForwardKinematics, lower: np.
     best = int(np.argmin(fit))
     best_q = pop[best].copy()
     f_d = float(_smoothness(best_q[None])[0])
-    return SSGA2Result(best=best_q, best_cost=float(fit[best]), f_p=float(err[best].mean()), f_d=f_d,
+    if targets.shape[1] == 4:  # the two parts of the tracking error, reported apart
+        distance, size_error = _split_errors(_evaluate_fk(forward_kinematics, best_q, 4), targets)
+        f_p, f_s = float(distance.mean()), float(size_error.mean())
+    else:
+        f_p, f_s = float(err[best].mean()), 0.0
+    return SSGA2Result(best=best_q, best_cost=float(fit[best]), f_p=f_p, f_d=f_d,
                        evaluations=np.asarray(evaluations), best_cost_curve=np.asarray(curve),
-                       n_evaluations=used)
+                       n_evaluations=used, f_s=f_s)
