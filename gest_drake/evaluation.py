@@ -64,13 +64,15 @@ def _retarget(observation: dict) -> np.ndarray:
     from gest_drake.imitation import retarget_observation
     from gest_drake.robot.kinematics import default_robot_base
 
-    return retarget_observation(observation, default_robot_base()).targets_world
+    # (T, 4): the path and the hand's relative log size, which SSGA-2 asks the mitt to reproduce
+    return retarget_observation(observation, default_robot_base()).targets_with_size
 
 
 def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, budget: int | None,
                      seed: int) -> list[dict]:
     """SSGA-2 for the takes of one SOM node, in order, through that node's knowledge database rows."""
     from gest_drake.core.ssga import SSGA2Config
+    from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.imitation import plan_trajectory
     from gest_drake.knowledge import KnowledgeBase
 
@@ -81,7 +83,8 @@ def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, b
         for job in jobs:
             started = time.perf_counter()
             result, seeded, ik = plan_trajectory(job["targets"], job["grnn_q"], chain, job["node"], job["gesture"],
-                                                 knowledge, seed, config, ik=job.get("ik"))
+                                                 knowledge, seed, config, ik=job.get("ik"),
+                                                 camera=_camera(TakeSpec.from_json(job["spec"])))
             results.append(dict(index=job["index"], q=result.best, best_cost=result.best_cost, f_p=result.f_p,
                                 f_d=result.f_d, evaluations=result.evaluations, curve=result.best_cost_curve,
                                 seeded=seeded, seconds=time.perf_counter() - started, ik=ik))
@@ -246,7 +249,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                     node_jobs.setdefault(node, []).append(dict(index=k, targets=targets[k],
                                                                grnn_q=trajectories["visuomotor"][k],
                                                                gesture=verdict.gesture, node=verdict.node,
-                                                               ik=ik_cache.get(k)))
+                                                               ik=ik_cache.get(k), spec=entries[k]["demonstrator"]))
                 knowledge = report / f"knowledge_{preset}.sqlite"
                 from gest_drake.knowledge import KnowledgeBase
 
@@ -403,7 +406,7 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
     config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
     labels = np.array(out["labels"])
     targets = [_retarget(o) for o in observations]
-    iks = [solve_path_ik(t).q for t in targets]
+    iks = [solve_path_ik(t[:, :3]).q for t in targets]
     for preset, model_folder in folders.items():
         model = _model(model_folder)
         verdicts = [model.classify(o) for o in observations]
@@ -418,7 +421,7 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
             spec = nominal_take_spec(width, height, float(observation["fps"]))
             q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
             plan, _, _ = plan_trajectory(targets[k], q_visuomotor, chain, node=0, gesture=0, seed=seed,
-                                         config=config, ik=iks[k])
+                                         config=config, ik=iks[k], camera=_camera(spec))
             for mode, q in (("visuomotor", q_visuomotor), ("trajectory", plan.best)):
                 path, size = _end_effector_view(spec, q)
                 section["indicator"][mode].append(_score(int(labels[k]), path, size, spec.fps) if labels[k] else None)

@@ -10,6 +10,14 @@ Two modes (issue 4):
   path and the GRNN's output); the knowledge database keeps the better trajectory; a second pass plays
   the plan on the arm (perception and the classifier run beside it again, as in one diagram).
 
+In trajectory mode SSGA-2 also matches the hand's apparent size (ours, beside seed 001's Eq. 4; see
+gest_drake.core.ssga): a point target leaves the orientation of the robot's hand to its redundant joints,
+but the observer sees the skin-coloured mitt's projected area, which for a flat ellipsoid changes by up
+to a factor 4 as it turns. The retargeted path carries the observed hand's log size relative to its
+median (gest_drake.core.retarget: the depth takes only part of it), and the planner asks the mitt's
+modelled apparent size (:func:`mitt_view`: its ellipsoid projected by the demonstrator's camera) to
+change the same way, about the level of the Drake IK seed.
+
 ``end_effector_px`` is the end effector as the demonstrator's camera sees it (the robot stands where
 the person's right shoulder was): by default the dataset's nominal camera at the video's size, or the
 take's own camera when a TakeSpec is given.
@@ -18,6 +26,7 @@ take's own camera when a TakeSpec is given.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -110,6 +119,40 @@ def retarget_config():
     return RetargetConfig(shoulder_image=(float(shoulder[0] / height), float(shoulder[1] / height)))
 
 
+def mitt_view(chain, X_WC, K: np.ndarray, semi_axes: np.ndarray | None = None):
+    """The robot's hand as a camera sees it, for SSGA-2's size-matching cost.
+
+    Returns a function mapping (N, 6) configurations to (N, 4): the end effector's world position
+    (metres) and the log of the mitt's apparent size, log sqrt(area / px^2). The mitt is an ellipsoid
+    centred on the end effector with semi-axes ``semi_axes`` (tool frame x, y, z; default
+    gest_drake.demonstrator.robot_scene.mitt_semi_axes()); its silhouette seen along the unit direction n
+    (in the mitt's axes) has area pi sqrt((b c n_1)^2 + (a c n_2)^2 + (a b n_3)^2), scaled to pixels by
+    f_x f_y / depth^2 (a small object; occlusion by the arm is not modelled).
+    """
+    from gest_drake.core.kinematics import directions_in_tool, forward_kinematics
+
+    if semi_axes is None:
+        from gest_drake.demonstrator.robot_scene import mitt_semi_axes
+
+        semi_axes = mitt_semi_axes()
+    a, b, c = (float(v) for v in semi_axes)
+    face_areas = np.array([b * c, a * c, a * b])  # the silhouette's area factors along each axis
+    X_CW = X_WC.inverse()
+    R_CW, p_CW = X_CW.rotation().matrix(), X_CW.translation()
+    pixel_area = float(K[0, 0] * K[1, 1])
+
+    def view(q: np.ndarray) -> np.ndarray:
+        position = forward_kinematics(chain, q)
+        in_camera = position @ R_CW.T + p_CW
+        depth = np.maximum(in_camera[:, 2], 1e-3)
+        ray_world = (in_camera / np.linalg.norm(in_camera, axis=1, keepdims=True)) @ R_CW  # camera -> mitt
+        n = directions_in_tool(chain, q, ray_world)  # the ray in the mitt's axes
+        silhouette = np.pi * np.sqrt(np.einsum("ni,i->n", n * n, face_areas ** 2))
+        return np.column_stack([position, 0.5 * np.log(silhouette * pixel_area / depth ** 2)])
+
+    return view
+
+
 def project_to_camera(points_world: np.ndarray, X_WC, K: np.ndarray, width: int, height: int) -> np.ndarray:
     """World points (T x 3) -> image frame (T x 2, px) of the camera X_WC, K."""
     from gest_drake.core.camera import project
@@ -199,8 +242,9 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         q = records["grnn_joint_angles"]
     else:
         started = time.perf_counter()
-        ssga_result, seeded, _ = plan_trajectory(retargeted.targets_world, records["grnn_joint_angles"], chain,
-                                                 node, gesture, knowledge, seed, ssga_config, progress=progress)
+        ssga_result, seeded, _ = plan_trajectory(retargeted.targets_with_size, records["grnn_joint_angles"], chain,
+                                                 node, gesture, knowledge, seed, ssga_config, progress=progress,
+                                                 camera=(X_WC, K))
         q = ssga_result.best
         timings["plan"] = time.perf_counter() - started
         started = time.perf_counter()
@@ -247,13 +291,21 @@ def _observe_and_classify(built, record: bool, progress: bool):
 
 
 def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, gesture: int, knowledge=None,
-                    seed: int = 0, config=None, ik: np.ndarray | None = None, progress: bool = False):
+                    seed: int = 0, config=None, ik: np.ndarray | None = None, progress: bool = False,
+                    camera=None):
     """SSGA-2 for a retargeted hand path (seed 001, sec. 2.3), through the knowledge database.
 
     Seeds, best first: the knowledge database's best trajectory for SOM ``node`` (when the take was
     identified as a gesture; resampled to the path's length), the Drake IK solution of the path (``ik``
     when the caller has it) and the GRNN's joint angles. The result is offered to the database and the
     trial recorded, when there is one and the gesture was identified.
+
+    Args:
+        targets: (T, 3) retargeted hand path (world, metres: ``RetargetedPath.targets_world``), or (T, 4)
+            with the observed hand's relative log size as the 4th column (``targets_with_size``): the
+            mitt's modelled apparent size (:func:`mitt_view`) is then asked to change the same way
+            (module doc), about the median level of the IK seed.
+        camera: (X_WC, K) of the camera the size is modelled for; None: the nominal demonstrator camera.
 
     Returns:
         (SSGA2Result, seeded from the database, the IK seed T x 6).
@@ -262,6 +314,10 @@ def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, g
     from gest_drake.core.ssga import ssga2
     from gest_drake.robot.ik import solve_path_ik
 
+    targets = np.asarray(targets, dtype=float)
+    if targets.ndim != 2 or targets.shape[1] not in (3, 4) or len(targets) == 0:
+        raise InvalidArgument("targets", f"must be a (T, 3) path or (T, 4) path and log sizes, not shape {targets.shape}")
+    positions = targets[:, :3]
     lower, upper = chain.position_lower, chain.position_upper
     seeds, seeded = [], False
     if knowledge is not None and gesture:
@@ -270,8 +326,15 @@ def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, g
             seeds.append(np.clip(_resample(stored.trajectory, len(targets)), lower, upper))
             seeded = True
     if ik is None:
-        ik = solve_path_ik(targets).q
+        ik = solve_path_ik(positions).q
     seeds += [ik, np.clip(grnn_q, lower, upper)]
+    if targets.shape[1] == 4:
+        view = mitt_view(chain, *(camera if camera is not None else demonstrator_camera(160, 120)))
+        # The change is the person's; the level (any constant, a log) is the IK seed's median.
+        level = float(np.median(view(ik)[:, 3] - targets[:, 3]))
+        targets = np.column_stack([positions, level + targets[:, 3]])
+    else:
+        view = functools.partial(forward_kinematics, chain)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -279,14 +342,12 @@ def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, g
         bar = tqdm(total=1, desc="SSGA-2", unit="eval", leave=False)
 
     def report(done, total, best):
-        if bar is not None:
+        if bar is not None:  # update() redraws at most every mininterval; SSGA-2 reports every step
             bar.total = total
-            bar.n = done
-            bar.set_postfix(best=f"{best:.4f}")
-            bar.refresh()
+            bar.set_postfix(best=f"{best:.4f}", refresh=False)
+            bar.update(done - bar.n)
 
-    result = ssga2(targets, lambda q: forward_kinematics(chain, q), lower, upper, seeds=seeds, config=config,
-                   seed=seed, progress=report)
+    result = ssga2(targets, view, lower, upper, seeds=seeds, config=config, seed=seed, progress=report)
     if bar is not None:
         bar.close()
     if knowledge is not None and gesture:

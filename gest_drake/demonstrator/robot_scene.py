@@ -92,6 +92,20 @@ def imitator_with_mitt_sdf(hand_rgb) -> str:
     return ET.tostring(tree.getroot(), encoding="unicode")
 
 
+def mitt_semi_axes() -> np.ndarray:
+    """(3,) semi-axes of the mitt ellipsoid along the tool link's x, y, z (metres): the demonstrator's hand
+    visual at the shipped hand size (models/demonstrator.sdf), worn without rotation (its pose in
+    :func:`imitator_with_mitt_sdf` is the end effector's, which has none). The planner models the mitt's
+    apparent size with it (gest_drake.imitation)."""
+    person = ET.fromstring(demonstrator_sdf())
+    mitt = person.find("model/link[@name='right_hand']/visual[@name='hand']")
+    pose = np.array(mitt.findtext("pose").split(), dtype=float)
+    scale = np.array(mitt.findtext("geometry/mesh/scale").split(), dtype=float)
+    if np.any(pose[3:] != 0.0):  # a broken model file, not user input
+        raise ValueError("models/demonstrator.sdf's hand visual is rotated; the mitt model assumes it is not")
+    return scale  # of a unit sphere mesh (meshes/sphere_fine.obj)
+
+
 @dataclass
 class RobotCameraDiagram:
     """The built diagram and what a caller needs to interpret its outputs."""
