@@ -200,6 +200,16 @@ def bench_planning(frames=(30, 90)) -> list[BenchRow]:
         rows.append(BenchRow("planning", f"SSGA-2 T={T}, paper settings ({result['r'].n_evaluations} evaluations)",
                              seconds, "s"))
         rows.append(BenchRow("planning", f"SSGA-2 T={T} final f_p (unseeded)", 100 * result["r"].f_p, "cm"))
+    # What imitation plans: the same with the mitt's apparent size as a fourth target column
+    # (gest_drake.imitation.mitt_view: one more vector rotation per joint in every evaluation).
+    from gest_drake.imitation import demonstrator_camera, mitt_view
+
+    view = mitt_view(chain, *demonstrator_camera(160, 120))
+    T = frames[-1]
+    sized = view(_smooth_reachable_path(chain, T))
+    seconds = _best_of(lambda: ssga2(sized, view, chain.position_lower, chain.position_upper, seed=0), 3)
+    rows.append(BenchRow("planning", f"SSGA-2 T={T}, paper settings, with the apparent-size term (imitation)",
+                         seconds, "s"))
     q = chain.random_configurations(2000, np.random.default_rng(0))
     batch = _best_of(lambda: fk(q), 5)
     plant = _best_of(lambda: plant_forward_kinematics(q), 1)
