@@ -135,13 +135,12 @@ class RetargetedPath:
     targets_base: np.ndarray
     targets_world: np.ndarray
     valid: np.ndarray
-    log_size: np.ndarray | None = None
+    log_size: np.ndarray
 
     @property
     def targets_with_size(self) -> np.ndarray:
         """(T, 4): ``targets_world`` and ``log_size`` side by side (gest_drake.imitation.plan_trajectory)."""
-        size = np.zeros(len(self.targets_world)) if self.log_size is None else self.log_size
-        return np.column_stack([self.targets_world, size])
+        return np.column_stack([self.targets_world, self.log_size])
 
 
 def _check_path(centroid_px, area_px, found, image_size):
