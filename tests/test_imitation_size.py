@@ -9,11 +9,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gest_drake.core.kinematics import forward_kinematics
+from gest_drake.core.kinematics import directions_in_tool, forward_kinematics
 from gest_drake.core.ssga import SSGA2Config
 from gest_drake.demonstrator.robot_scene import mitt_semi_axes, render_imitation
 from gest_drake.demonstrator.take import sample_take, take_seed
-from gest_drake.core.kinematics import directions_in_tool, tool_rotations
 from gest_drake.errors import InvalidArgument
 from gest_drake.imitation import demonstrator_camera, mitt_view, plan_trajectory
 from gest_drake.robot.kinematics import default_robot_base, load_arm_chain, shared_arm_plant
@@ -24,23 +23,18 @@ def chain():
     return load_arm_chain(default_robot_base())
 
 
-def test_tool_rotations_match_drakes_tool_body(chain):
+def test_directions_in_tool_apply_the_transposed_rotation_of_drakes_tool_body(chain):
     plant, instance = shared_arm_plant(default_robot_base())
     context = plant.CreateDefaultContext()
-    q = chain.random_configurations(6, np.random.default_rng(3))
-    ours = tool_rotations(chain, q)
+    rng = np.random.default_rng(5)
+    q = chain.random_configurations(12, rng)
+    directions = rng.normal(size=(12, 3))
+    ours = directions_in_tool(chain, q, directions)
     tool = plant.GetBodyByName("tool", instance)
     for k in range(len(q)):
         plant.SetPositions(context, instance, q[k])
-        np.testing.assert_allclose(ours[k], tool.EvalPoseInWorld(context).rotation().matrix(), atol=1e-12)
-
-
-def test_directions_in_tool_apply_the_transposed_tool_rotation(chain):
-    rng = np.random.default_rng(5)
-    q = chain.random_configurations(50, rng)
-    directions = rng.normal(size=(50, 3))
-    np.testing.assert_allclose(directions_in_tool(chain, q, directions),
-                               np.einsum("nji,nj->ni", tool_rotations(chain, q), directions), atol=1e-12)
+        R_WT = tool.EvalPoseInWorld(context).rotation().matrix()
+        np.testing.assert_allclose(ours[k], R_WT.T @ directions[k], atol=1e-12)
 
 
 def test_the_mitt_is_the_demonstrators_hand_ellipsoid():

@@ -356,27 +356,10 @@ def _frames_block(plan: tuple, q: np.ndarray, points: np.ndarray) -> None:
         points[:, -1, r] = origin[r]
 
 
-def _axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotations by ``angles`` (N,) about the unit ``axis`` (3,): Rodrigues' formula."""
-    x, y, z = axis
-    cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return (np.eye(3) + np.sin(angles)[:, None, None] * cross
-            + (1.0 - np.cos(angles))[:, None, None] * (cross @ cross))
-
-
-def tool_rotations(chain, q: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) orientation in the world of the chain's last moving frame (the imitator's tool link) for
-    (N, 6) configurations: R_WB R_0 Rot_0(q_0) ... R_5 Rot_5(q_5) (gest_drake.core.kinematics' chain)."""
-    q = np.asarray(q, dtype=float)
-    rotation = np.broadcast_to(np.asarray(chain.base_pose)[:3, :3], (len(q), 3, 3))
-    for joint in range(chain.num_joints):  # 6 joints; each step is one batched product over N
-        rotation = rotation @ chain.joint_rotations[joint] @ _axis_rotations(chain.joint_axes[joint], q[:, joint])
-    return rotation
-
-
 def directions_in_tool(chain, q: np.ndarray, directions_world: np.ndarray) -> np.ndarray:
-    """(N, 3) world directions (N, 3) expressed in the tool link's axes for (N, 6) configurations: the
-    transpose of :func:`tool_rotations` applied to them, R_WT^T v = Rot_5^T R_5^T ... Rot_0^T (R_WB R_0)^T v,
+    """(N, 3) world directions (N, 3) expressed in the axes of the chain's last moving frame (the imitator's
+    tool link) for (N, 6) configurations: the transpose of its world rotation
+    R_WT = R_WB R_0 Rot_0(q_0) ... R_5 Rot_5(q_5) applied to them, R_WT^T v = Rot_5^T R_5^T ... Rot_0^T (R_WB R_0)^T v,
     with the forward kinematics' own specialised rotations (a joint about a coordinate axis costs 4
     products; Rot^T is Rot at -q), which keeps it cheap in SSGA-2's inner loop."""
     q = _check_q(q, chain.num_joints).reshape(-1, chain.num_joints)
