@@ -60,12 +60,13 @@ def _chain():
     return load_arm_chain(default_robot_base())
 
 
-def _retarget(observation: dict) -> np.ndarray:
+def _retarget(observation: dict, spec) -> np.ndarray:
     from gest_drake.imitation import retarget_observation
     from gest_drake.robot.kinematics import default_robot_base
 
-    # (T, 4): the path and the hand's relative log size, which SSGA-2 asks the mitt to reproduce
-    return retarget_observation(observation, default_robot_base()).targets_with_size
+    # (T, 4): the path on the rays of the take's camera and the hand's relative log size, which SSGA-2
+    # asks the mitt to reproduce
+    return retarget_observation(observation, default_robot_base(), _camera(spec)).targets_with_size
 
 
 def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, budget: int | None,
@@ -204,7 +205,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
             labels = np.array(validation.labels)
             truths = [load_npz(dataset / entry["truth"]) for entry in entries]
             specs = [TakeSpec.from_json(entry["demonstrator"]) for entry in entries]
-            targets = [_retarget(o) for o in observations]
+            targets = [_retarget(o, spec) for o, spec in zip(observations, specs)]
             timings["jobs"] = jobs
             model_names = {given.preset: str(Path(model_dir).resolve()), other: f"models/{other} (in the report)"}
             results: dict = dict(dataset=str(dataset.resolve()), model=model_names, seed=seed,
@@ -405,7 +406,9 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
     chain = _chain()
     config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
     labels = np.array(out["labels"])
-    targets = [_retarget(o) for o in observations]
+    # The nominal demonstrator camera at each clip's size: the camera assumed for a video without one.
+    specs = [nominal_take_spec(*(int(v) for v in o["image_size"]), float(o["fps"])) for o in observations]
+    targets = [_retarget(o, spec) for o, spec in zip(observations, specs)]
     iks = [solve_path_ik(t[:, :3]).q for t in targets]
     for preset, model_folder in folders.items():
         model = _model(model_folder)
@@ -417,8 +420,7 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
         # Imitated too (no knowledge database: each clip once), scored by the indicator of its label as
         # the nominal demonstrator camera at the clip's size would see the robot.
         for k, observation in enumerate(observations):
-            width, height = (int(v) for v in observation["image_size"])
-            spec = nominal_take_spec(width, height, float(observation["fps"]))
+            spec = specs[k]
             q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
             plan, _, _ = plan_trajectory(targets[k], q_visuomotor, chain, node=0, gesture=0, seed=seed,
                                          config=config, ik=iks[k], camera=_camera(spec))

@@ -20,7 +20,8 @@ change the same way, about the level of the Drake IK seed.
 
 ``end_effector_px`` is the end effector as the demonstrator's camera sees it (the robot stands where
 the person's right shoulder was): by default the dataset's nominal camera at the video's size, or the
-take's own camera when a TakeSpec is given.
+take's own camera when a TakeSpec is given. The hand path is retargeted along the rays of that same
+camera (gest_drake.core.retarget), so the robot's hand is planned to be seen where the person's was.
 """
 
 from __future__ import annotations
@@ -96,27 +97,16 @@ def demonstrator_camera(width: int, height: int, spec=None):
     return camera_pose(spec), intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
 
 
-def retarget_observation(observation: dict, X_WB: np.ndarray):
+def retarget_observation(observation: dict, X_WB: np.ndarray, camera):
     """The observed hand path of an observation (gest_drake.diagrams.run_perception) as end-effector
-    targets for the arm based at X_WB (gest_drake.core.retarget, with :func:`retarget_config`)."""
+    targets for the arm based at X_WB, on the rays of ``camera`` = (X_WC RigidTransform, K), the camera
+    that filmed it (:func:`demonstrator_camera`; gest_drake.core.retarget, default RetargetConfig)."""
     from gest_drake.core.retarget import retarget_hand_path
 
+    X_WC, K = camera
     found = np.asarray(observation["found"], bool)
     return retarget_hand_path(observation["centroid"], np.where(found, observation["area"], 1.0), found,
-                              observation["image_size"], X_WB, retarget_config())
-
-
-def retarget_config():
-    """The retargeting of imitate and evaluate: measured from where the demonstrator's camera sees the
-    person's right shoulder (the nominal camera, whose shoulder is the robot's base), so the robot's hand
-    lands where the person's did, at the robot's scale (gest_drake.core.retarget)."""
-    from gest_drake.core.retarget import RetargetConfig
-    from gest_drake.robot.kinematics import default_robot_base
-
-    height = 120
-    X_WC, K = demonstrator_camera(160, height)
-    shoulder = project_to_camera(default_robot_base()[:3, 3][None], X_WC, K, 160, height)[0]
-    return RetargetConfig(shoulder_image=(float(shoulder[0] / height), float(shoulder[1] / height)))
+                              observation["image_size"], K, X_WC.GetAsMatrix4(), X_WB)
 
 
 def mitt_view(chain, X_WC, K: np.ndarray, semi_axes: np.ndarray | None = None):
@@ -234,7 +224,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
     from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
 
     X_WB = default_robot_base()
-    retargeted = retarget_observation(observation, X_WB)
+    retargeted = retarget_observation(observation, X_WB, (X_WC, K))
     chain = load_arm_chain(X_WB)
     gesture, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
     ssga_result, seeded = None, False

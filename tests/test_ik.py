@@ -6,6 +6,7 @@ import pytest
 from gest_drake.core.kinematics import forward_kinematics
 from gest_drake.core.retarget import retarget_hand_path
 from gest_drake.errors import InvalidArgument
+from gest_drake.imitation import demonstrator_camera
 from gest_drake.robot.ik import solve_path_ik
 from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
 
@@ -52,15 +53,18 @@ def test_same_input_same_output_bit_for_bit(reachable):
 
 
 def test_a_retargeted_hand_circle_is_reached_smoothly(chain):
-    """A 30 px radius hand circle of a 160 x 120 video, retargeted with the defaults, at the default base."""
+    """A 30 px radius hand circle of a 160 x 120 video, retargeted with the defaults on the nominal camera's
+    rays, at the default base."""
     phase = np.linspace(0, 2 * np.pi, 60, endpoint=False)
     centroid = np.column_stack([30 * np.cos(phase), 30 * np.sin(phase)])
-    path = retarget_hand_path(centroid, np.full(60, 250.0), np.ones(60, bool), (160, 120),
+    X_WC, K = demonstrator_camera(160, 120)
+    path = retarget_hand_path(centroid, np.full(60, 250.0), np.ones(60, bool), (160, 120), K, X_WC.GetAsMatrix4(),
                               X_WB=default_robot_base())
     result = solve_path_ik(path.targets_world)
     assert result.reached.all()
-    # Consecutive targets are 2 pi 0.29 / 60 = 3 cm apart; a joint that turns the end effector with a
-    # lever of at least 0.15 m moves it by < 0.2 rad per step. Independent solves would jump.
+    # Consecutive targets are about 3 cm apart (a 0.28 m circle at the depth D_0, 0.30-0.46 m from the
+    # shoulder); a joint that turns the end effector with a lever of at least 0.15 m moves it by < 0.2 rad
+    # per step. Independent solves would jump.
     assert np.max(np.abs(np.diff(result.q, axis=0))) < 0.2
 
 

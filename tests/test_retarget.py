@@ -1,123 +1,147 @@
-"""Retargeting of the observed hand path onto the robot's workspace (gest_drake.core.retarget)."""
+"""Retargeting of the observed hand path onto the robot's workspace along the camera's rays
+(gest_drake.core.retarget, gest_drake.core.camera.unproject)."""
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from gest_drake.core.camera import intrinsics, project, unproject
 from gest_drake.core.retarget import RetargetConfig, retarget_hand_path
-from gest_drake.demonstrator.take import FOV_Y_DEG
 from gest_drake.errors import InvalidArgument
 
 SIZE = (160, 120)
-# Derived by hand for the defaults: focal = 60 / tan(22.5 deg) px; a pixel is 1.6 / focal m at 1.6 m;
-# robot metres per human metre = (0.27 + 0.25 + 0.12) / 0.73.
-FOCAL_PX = 60.0 / np.tan(np.deg2rad(22.5))
-SCALE = 0.64 / 0.73
-ROBOT_M_PER_PX = 1.6 / FOCAL_PX * SCALE
-CENTRE = np.array([0.0, -0.25, -0.2])
+K = intrinsics(*SIZE, np.deg2rad(45.0))
+# A camera turned a little and lifted, and a robot base 1.3 m in front of it, turned too: nothing lines up
+# with the world axes, so a frame mix-up shows.
+X_WC = np.eye(4)
+X_WC[:3, :3] = Rotation.from_euler("xyz", [-1.5, 0.1, 0.2]).as_matrix()
+X_WC[:3, 3] = [0.3, -1.6, 1.2]
+X_WB = np.eye(4)
+X_WB[:3, :3] = Rotation.from_euler("z", 0.3).as_matrix()
+X_WB[:3, 3] = X_WC[:3, 3] + X_WC[:3, :3] @ [0.15, 0.1, 1.3]
+LIMIT = 0.95 * 0.64
 
 
-def test_the_config_uses_the_simulated_cameras_field_of_view():
-    assert RetargetConfig().fov_y_deg == FOV_Y_DEG
+def _retarget(centroid, area, found=None, config=None):
+    found = np.ones(len(area), bool) if found is None else found
+    return retarget_hand_path(centroid, area, found, SIZE, K, X_WC, X_WB, config)
 
 
-def test_pure_image_translation_is_a_pure_x_z_translation_at_the_derived_scale():
-    # Hand at (-10, 5) px for 6 frames, then at (+10, -5) px for 5: median (-10, 5).
-    centroid = np.array([[-10.0, 5.0]] * 6 + [[10.0, -5.0]] * 5)
-    area = np.full(11, 300.0)
-    path = retarget_hand_path(centroid, area, np.ones(11, bool), SIZE)
-    np.testing.assert_allclose(path.targets_base[:6], np.tile(CENTRE, (6, 1)), atol=1e-12)
-    shifted = CENTRE + np.array([20.0, 0.0, -10.0]) * ROBOT_M_PER_PX
-    np.testing.assert_allclose(path.targets_base[6:], np.tile(shifted, (5, 1)), atol=1e-12)
+def _in_camera(points_world):
+    return (points_world - X_WC[:3, 3]) @ X_WC[:3, :3]
+
+
+def _workspace_centre_world(config=RetargetConfig()):
+    return X_WB[:3, :3] @ np.asarray(config.workspace_centre) + X_WB[:3, 3]
+
+
+def test_unproject_inverts_the_projection_at_every_depth():
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(-70, 70, size=(40, 2))
+    rays = unproject(xy, K, *SIZE)
+    np.testing.assert_array_equal(rays[:, 2], 1.0)
+    for depth in (0.2, 1.0, 7.5):
+        np.testing.assert_allclose(project(depth * rays, K, *SIZE), xy, atol=1e-9)
+
+
+def test_every_target_is_seen_where_the_hand_was():
+    rng = np.random.default_rng(5)
+    centroid = np.column_stack([rng.uniform(-12, 8, 30), rng.uniform(5, 20, 30)])
+    area = rng.uniform(150, 300, 30)
+    path = _retarget(centroid, area)
+    assert np.all(np.linalg.norm(path.targets_world - X_WB[:3, 3], axis=1) < LIMIT)  # none needed pulling
+    np.testing.assert_allclose(project(_in_camera(path.targets_world), K, *SIZE), centroid, atol=1e-9)
+    np.testing.assert_allclose(path.targets_base, (path.targets_world - X_WB[:3, 3]) @ X_WB[:3, :3], atol=1e-12)
     assert path.valid.all()
 
 
-def test_four_times_the_area_halves_the_distance_and_moves_the_target_towards_the_camera():
-    area = np.array([400.0] * 5 + [1600.0] * 2)
-    # The same scale with three times the reach, so that the 0.7 m step is not pulled inside the reach;
-    # depth_gain 1: every change of size read as distance.
-    roomy = RetargetConfig(robot_reach_m=3 * 0.64, human_reach_m=3 * 0.73, depth_gain=1.0)
-    path = retarget_hand_path(np.zeros((7, 2)), area, np.ones(7, bool), SIZE, config=roomy)
-    # Median area 400 is the nominal 1.6 m; 4x the area is 1.6 * sqrt(1/4) = 0.8 m: 0.8 m closer (-y).
-    np.testing.assert_allclose(path.targets_base[5:] - CENTRE, [[0.0, -0.8 * SCALE, 0.0]] * 2, atol=1e-12)
-    np.testing.assert_allclose(path.targets_base[:5], np.tile(CENTRE, (5, 1)), atol=1e-12)
+def test_the_median_size_lies_where_the_median_ray_passes_closest_to_the_workspace_centre():
+    # Every frame at the median size and on one ray: the point of that ray nearest the centre, i.e. the
+    # offset from the centre is perpendicular to the ray.
+    centroid = np.tile([-6.0, 11.0], (5, 1))
+    path = _retarget(centroid, np.full(5, 200.0))
+    ray = X_WC[:3, :3] @ unproject(centroid[0], K, *SIZE)
+    offset = path.targets_world[0] - _workspace_centre_world()
+    assert abs(offset @ ray) < 1e-12 * np.linalg.norm(ray)
+    np.testing.assert_allclose(path.targets_world, np.tile(path.targets_world[0], (5, 1)), atol=1e-12)
 
 
-def test_the_depth_gain_reads_part_of_the_size_change_as_distance():
+def test_four_times_the_area_halves_the_depth_with_gain_one_and_less_with_the_default_gain():
+    centroid = np.tile([-6.0, 11.0], (7, 1))
     area = np.array([400.0] * 5 + [1600.0] * 2)
-    # Default gain 0.25: 4x the area is 1.6 * 4^(-0.125) = 1.3454 m, 0.2546 m closer (by hand).
-    path = retarget_hand_path(np.zeros((7, 2)), area, np.ones(7, bool), SIZE)
+    # Three times the reach, so that the halved depth is not pulled back inside the reach.
+    whole = _retarget(centroid, area, config=RetargetConfig(robot_reach_m=3 * 0.64, depth_gain=1.0))
+    depth = _in_camera(whole.targets_world)[:, 2]
+    np.testing.assert_allclose(depth[5:], depth[0] / 2, rtol=1e-12)
     assert RetargetConfig().depth_gain == 0.25
-    np.testing.assert_allclose(path.targets_base[5:] - CENTRE, [[0.0, (1.6 * 4 ** -0.125 - 1.6) * SCALE, 0.0]] * 2,
-                               atol=1e-12)
-    assert (1.6 * 4 ** -0.125 - 1.6) == pytest.approx(-0.2546, abs=1e-4)
-    # Gain 0: the size does not move the hand at all.
-    still = retarget_hand_path(np.zeros((7, 2)), area, np.ones(7, bool), SIZE, config=RetargetConfig(depth_gain=0.0))
-    np.testing.assert_allclose(still.targets_base, np.tile(CENTRE, (7, 1)), atol=1e-12)
+    damped = _in_camera(_retarget(centroid, area).targets_world)[:, 2]
+    np.testing.assert_allclose(damped[5:], damped[0] * 4 ** -0.125, rtol=1e-12)  # 0.841 of the depth
+    still = _in_camera(_retarget(centroid, area, config=RetargetConfig(depth_gain=0.0)).targets_world)[:, 2]
+    np.testing.assert_allclose(still, still[0], rtol=1e-12)
 
 
 def test_the_whole_size_change_is_kept_as_log_size_and_interpolated():
     area = np.array([np.nan, 100.0, 400.0, np.nan, 1600.0, 400.0, np.nan])
     found = np.isfinite(area)
-    path = retarget_hand_path(np.zeros((7, 2)), np.where(found, area, 1.0), found, SIZE)
+    path = _retarget(np.zeros((7, 2)), np.where(found, area, 1.0), found)
     # Median of the found areas 400: log sqrt(A / 400) = -log 2, 0, (gap), log 2, 0, held at the ends.
     half = np.log(2.0)
     np.testing.assert_allclose(path.log_size, [-half, -half, 0.0, half / 2, half, 0.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(path.targets_with_size, np.column_stack([path.targets_world, path.log_size]))
-    never = retarget_hand_path(np.zeros((3, 2)), np.ones(3), np.zeros(3, bool), SIZE)
-    np.testing.assert_array_equal(never.log_size, np.zeros(3))
 
 
 def test_missing_frames_are_interpolated_and_the_edges_held():
     x = np.array([np.nan, 0.0, 2.0, np.nan, np.nan, 8.0, 4.0, np.nan])
     found = np.isfinite(x)
-    centroid = np.column_stack([x, np.zeros_like(x)])
-    path = retarget_hand_path(centroid, np.full(8, 200.0), found, SIZE)
-    median = np.median(x[found])  # 3.0
-    expected_x = np.array([0.0, 0.0, 2.0, 4.0, 6.0, 8.0, 4.0, 4.0]) - median
-    np.testing.assert_allclose(path.targets_base[:, 0], CENTRE[0] + expected_x * ROBOT_M_PER_PX, atol=1e-12)
+    path = _retarget(np.column_stack([x, np.full(8, 10.0)]), np.full(8, 200.0), found)
+    seen = path.targets_world[found]
+    expected = np.array([seen[0], seen[0], seen[1], seen[1] + (seen[2] - seen[1]) / 3,
+                         seen[1] + 2 * (seen[2] - seen[1]) / 3, seen[2], seen[3], seen[3]])
+    np.testing.assert_allclose(path.targets_world, expected, atol=1e-12)
     np.testing.assert_array_equal(path.valid, found)
 
 
-def test_a_hand_never_found_stays_at_the_centre_without_nan():
-    path = retarget_hand_path(np.full((5, 2), np.nan), np.full(5, np.nan), np.zeros(5, bool), SIZE)
-    np.testing.assert_array_equal(path.targets_base, np.tile(CENTRE, (5, 1)))
+def test_a_hand_never_found_stays_at_the_workspace_centre_without_nan():
+    path = _retarget(np.full((5, 2), np.nan), np.full(5, np.nan), np.zeros(5, bool))
+    np.testing.assert_allclose(path.targets_world, np.tile(_workspace_centre_world(), (5, 1)), atol=1e-12)
+    np.testing.assert_allclose(path.targets_base, np.tile(RetargetConfig().workspace_centre, (5, 1)), atol=1e-12)
+    np.testing.assert_array_equal(path.log_size, np.zeros(5))
     assert not path.valid.any()
-    assert np.all(np.isfinite(path.targets_world))
 
 
-def test_far_targets_are_pulled_radially_inside_the_reach():
-    rng = np.random.default_rng(4)
-    centroid = rng.uniform(-400, 400, size=(50, 2))  # far beyond the image: metres away once scaled
-    area = rng.uniform(20, 3000, size=50)
-    path = retarget_hand_path(centroid, area, np.ones(50, bool), SIZE, config=RetargetConfig(depth_gain=1.0))
-    radius = np.linalg.norm(path.targets_base, axis=1)
-    assert np.all(radius <= 0.95 * 0.64 + 1e-12)
-    assert np.sum(np.isclose(radius, 0.95 * 0.64)) > 10  # most were out of reach and now sit on the limit
-    # Radially: the direction from the shoulder is that of the unclipped target, derived here by hand.
-    raw = CENTRE + np.column_stack([(centroid[:, 0] - np.median(centroid[:, 0])) * ROBOT_M_PER_PX,
-                                    1.6 * (np.sqrt(np.median(area) / area) - 1.0) * SCALE,
-                                    (centroid[:, 1] - np.median(centroid[:, 1])) * ROBOT_M_PER_PX])
-    directions = raw / np.linalg.norm(raw, axis=1, keepdims=True)
-    np.testing.assert_allclose(path.targets_base / radius[:, None], directions, atol=1e-12)
+def test_far_targets_slide_along_their_ray_onto_the_reach_and_stay_where_the_camera_saw_them():
+    # A hand 4x smaller than its median reads as twice as far (gain 1): beyond the robot's reach, but
+    # the ray still crosses the reach sphere, so the target moves to the crossing nearest its depth.
+    centroid = np.tile([5.0, 8.0], (6, 1))
+    area = np.array([400.0] * 5 + [100.0])
+    path = _retarget(centroid, area, config=RetargetConfig(depth_gain=1.0))
+    far = path.targets_world[5]
+    assert np.linalg.norm(far - X_WB[:3, 3]) == pytest.approx(LIMIT, abs=1e-12)
+    np.testing.assert_allclose(project(_in_camera(far[None]), K, *SIZE)[0], centroid[5], atol=1e-9)
+    unclipped = 2 * _in_camera(path.targets_world[:1])[0, 2]
+    assert _in_camera(far[None])[0, 2] < unclipped
 
 
-def test_world_targets_apply_the_base_pose():
-    X = np.eye(4)
-    X[:3, :3] = Rotation.from_euler("z", 0.7).as_matrix()
-    X[:3, 3] = [-0.19, 0.0, 1.4]
-    centroid = np.array([[0.0, 0.0], [12.0, 3.0], [-4.0, 9.0]])
-    path = retarget_hand_path(centroid, np.array([100.0, 150.0, 90.0]), np.ones(3, bool), SIZE, X_WB=X)
-    np.testing.assert_allclose(path.targets_world, path.targets_base @ X[:3, :3].T + X[:3, 3], atol=1e-12)
+def test_a_ray_that_misses_the_reach_is_pulled_radially_from_its_point_nearest_the_shoulder():
+    centroid = np.array([[-70.0, -55.0]] + [[0.0, 10.0]] * 4)  # the image's corner: far off the shoulder
+    path = _retarget(centroid, np.full(5, 200.0))
+    ray = X_WC[:3, :3] @ unproject(centroid[0], K, *SIZE)
+    shoulder = X_WB[:3, 3]
+    nearest = X_WC[:3, 3] + ray * (ray @ (shoulder - X_WC[:3, 3])) / (ray @ ray)  # by hand
+    assert np.linalg.norm(nearest - shoulder) > LIMIT  # the ray misses the sphere
+    expected = shoulder + (nearest - shoulder) * LIMIT / np.linalg.norm(nearest - shoulder)
+    np.testing.assert_allclose(path.targets_world[0], expected, atol=1e-12)
 
 
 def test_bad_input_is_refused():
-    ok = dict(centroid_px=np.zeros((3, 2)), area_px=np.ones(3), found=np.ones(3, bool), image_size=SIZE)
+    ok = dict(centroid_px=np.zeros((3, 2)), area_px=np.ones(3), found=np.ones(3, bool), image_size=SIZE, K=K,
+              X_WC=X_WC)
     bad_centroid = np.zeros((3, 2))
     bad_centroid[1, 0] = np.nan
     cases = [("centroid_px", dict(centroid_px=bad_centroid)), ("area_px", dict(area_px=np.array([1.0, 0.0, 1.0]))),
              ("found", dict(found=np.ones(3))), ("centroid_px", dict(centroid_px=np.zeros((4, 2)))),
-             ("image_size", dict(image_size=(160,)))]
+             ("image_size", dict(image_size=(160,))), ("K", dict(K=np.eye(2))), ("K", dict(K=np.zeros((3, 3)))),
+             ("X_WC", dict(X_WC=2 * np.eye(4)))]
     for argument, change in cases:
         with pytest.raises(InvalidArgument) as caught:
             retarget_hand_path(**{**ok, **change})
@@ -128,22 +152,3 @@ def test_bad_input_is_refused():
         with pytest.raises(InvalidArgument) as caught:
             retarget_hand_path(**ok, config=RetargetConfig(depth_gain=gain))
         assert caught.value.argument == "depth_gain"
-
-
-def test_shoulder_anchored_targets_are_measured_from_the_shoulder():
-    """With shoulder_image set, a hand seen 20 px right of and 10 px below the shoulder lands at
-    x = 20 m_px s, z = -10 m_px s from the robot's shoulder, whatever the rest of the path does."""
-    from gest_drake.core.retarget import RetargetConfig, retarget_hand_path
-
-    config = RetargetConfig(shoulder_image=(0.1, 0.2))
-    height = 120
-    shoulder = np.array([0.1, 0.2]) * height
-    T = 30
-    centroid = np.tile(shoulder + [20.0, -10.0], (T, 1))
-    centroid[T // 2:] += [15.0, 0.0]   # the second half moves further right
-    path = retarget_hand_path(centroid, np.full(T, 150.0), np.ones(T, bool), (160, height), None, config)
-    metres = config.scale * config.metres_per_pixel(height)
-    np.testing.assert_allclose(path.targets_base[0], [20 * metres, config.workspace_centre[1], -10 * metres])
-    np.testing.assert_allclose(path.targets_base[-1, 0], 35 * metres)
-    relative = retarget_hand_path(centroid, np.full(T, 150.0), np.ones(T, bool), (160, height), None, RetargetConfig())
-    assert not np.allclose(relative.targets_base[0], path.targets_base[0])

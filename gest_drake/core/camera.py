@@ -55,6 +55,16 @@ def project(points_camera: np.ndarray, K: np.ndarray, width: int, height: int) -
     return pixel_to_image(u, v, width, height)
 
 
+def unproject(xy: np.ndarray, K: np.ndarray, width: int, height: int) -> np.ndarray:
+    """The inverse of :func:`project`: image-frame points (..., 2), pixels, to the directions (..., 3) of
+    their rays in Drake's camera frame, scaled to unit depth (Z = 1), so ``project(d * unproject(xy))``
+    is ``xy`` for every depth d > 0."""
+    u, v = image_to_pixel(xy, width, height)
+    x = (u - K[0, 2] + RENDERER_PIXEL_OFFSET) / K[0, 0]
+    y = (v - K[1, 2] + RENDERER_PIXEL_OFFSET) / K[1, 1]
+    return np.stack([x, y, np.ones_like(x)], axis=-1)
+
+
 def mask_centroid(mask: np.ndarray) -> np.ndarray:
     """Returns the centroid of a boolean mask (H x W) in the image frame, or NaNs when the mask is empty."""
     rows, cols = np.nonzero(mask)

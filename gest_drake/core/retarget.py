@@ -1,21 +1,27 @@
-"""Retargeting: the observed hand path (image frame) mapped onto the robot's workspace, at the robot's scale.
+"""Retargeting: the observed hand path (image frame) mapped onto the robot's workspace, along the camera's rays.
 
-The camera looks along world +y at the person, who faces -y; the robot stands at the person's right
-shoulder facing -y too (gest_drake.robot.kinematics.DEFAULT_ROBOT_BASE). So, with s the scale factor below:
+The robot stands where the person's right shoulder was (gest_drake.robot.kinematics.DEFAULT_ROBOT_BASE)
+and is watched by the camera that filmed the person (X_WC, K). Each observed hand position becomes a
+target on that camera's ray through the hand's pixel, so the robot's hand, once there, is seen exactly
+where the person's hand was; only its distance along the ray is chosen:
 
-    image x (right)        -> robot +x:  dx = s * (x_t - median x) * m_per_px
-    image y (up)           -> robot +z:  dz = s * (y_t - median y) * m_per_px
-    hand closer (bigger)   -> robot -y:  dy = s * (d_t - d_0),   d_t = d_0 (A_ref / A_t)^(g / 2)
+    target_t = C + D_t R_WC K^-1 [u_t, v_t, 1]^T,      D_t = D_0 (A_ref / A_t)^(g / 2)
 
-with d_0 the nominal person distance, A_ref the median hand area over the found frames (the hand is taken
-to be at d_0 at its median size: apparent area falls with the square of distance), g the depth gain
-(``RetargetConfig.depth_gain``: the share of the change of log apparent size that is a change of
-distance; the rest is the hand turning, e.g. the palm towards the camera or edge on), m_per_px = d_0 /
-focal_px the size of a pixel at d_0, and s = robot_reach / human_reach, so that the human's arm span maps
-onto the robot's. The path is centred on its median image position and placed at ``workspace_centre``
-(robot base frame). Frames where the hand was not found are filled by linear interpolation between the
-found neighbours (edges held at the first / last found value); targets farther than ``reach_fraction`` x
-robot reach from the shoulder (the base origin) are pulled radially onto that sphere.
+with C and R_WC the camera's position and orientation, (u_t, v_t) the hand's pixel (the inverse of
+gest_drake.core.camera.project), D_t a depth along the optical axis, A_ref the median hand area over the
+found frames, g the depth gain (``RetargetConfig.depth_gain``: the share of the change of log apparent
+size that is a change of distance; the rest is the hand turning, e.g. the palm towards the camera or edge
+on), and D_0 the depth at which the median ray passes closest to ``workspace_centre`` (robot base frame):
+the hand is taken to be there at its median size. So a gesture is reproduced where it was made in the
+picture (the automated observer's SNN grid and path descriptors see the same places), at the distance
+the robot reaches comfortably; the robot moves by the person's motion times D_0 / (the person's hand
+distance), whatever the camera's distance to the person.
+
+A target farther than ``reach_fraction`` x robot reach from the shoulder (the base origin) is first moved
+along its ray to the nearest depth within that sphere, which keeps it where the camera saw the hand; if
+the ray misses the sphere, it takes the ray's point nearest the shoulder, pulled radially onto the
+sphere. Frames where the hand was not found are filled by linear interpolation between the found
+neighbours (edges held at the first / last found value).
 
 Why g < 1: a hand is a flat ellipsoid (models/demonstrator.sdf: 4 x 9 x 17 cm), so turning it changes its
 apparent area by up to a factor 4 at a fixed distance. Reading every change of size as distance (g = 1)
@@ -23,8 +29,10 @@ sent the robot's hand up to 1 m back for a palm turned edge on (fanning, the ret
 closer/away): past the reach, behind its own forearm, where the camera loses the mitt. The planner
 (gest_drake.imitation) reproduces the rest of the size change by turning the robot's mitt instead.
 
-Lateral motion uses the nominal distance, not d_t: the area is the noisiest measurement of the
-segmentation, and letting it scale x and z as well would turn area noise into lateral jitter.
+Before these rays, the image path was centred at the shoulder's projection by the nominal camera and
+scaled by a fixed metres-per-pixel and the reach ratio; a take filmed from nearer, farther or higher then
+put the robot's hand up to 10 px from where the person's had been, and the observer (issue 5) took 65% of
+the fanning imitations for fanning against 91% along the rays.
 """
 
 from __future__ import annotations
@@ -33,65 +41,41 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gest_drake.core.camera import unproject
 from gest_drake.core.kinematics import check_pose
 from gest_drake.errors import InvalidArgument
 
 
 @dataclass
 class RetargetConfig:
-    """Camera, person and robot numbers of the retargeting (see the module doc for the mapping).
+    """Robot numbers of the retargeting (see the module doc for the mapping).
 
     Attributes:
-        fov_y_deg: vertical field of view of the (nominal) camera, degrees.
-        nominal_distance_m: distance from the camera to the person's hand at its median size, metres.
-        human_reach_m: the demonstrator's shoulder-to-hand reach, metres.
         robot_reach_m: the imitator's shoulder-to-end-effector reach, metres.
-        workspace_centre: where the path's median lands, robot base frame (origin at the shoulder; the
-            robot faces -y, z up), metres.
+        workspace_centre: the point, robot base frame (origin at the shoulder; the robot faces -y, z up),
+            metres, that the median camera ray passes closest to at the depth D_0 of the median hand size.
         reach_fraction: targets are kept within this fraction of ``robot_reach_m`` from the shoulder.
+        depth_gain: the share of the change of log apparent hand size read as a change of distance.
     """
 
-    # = gest_drake.demonstrator.take.FOV_Y_DEG (the simulated camera), copied so the core does not
-    # depend on the demonstrator; a real camera's FOV goes here.
-    fov_y_deg: float = 45.0
-    # The simulated camera's default distance (gest_drake.demonstrator.take.TakeSpec.camera_distance).
-    nominal_distance_m: float = 1.6
-    # models/demonstrator.sdf: upper arm 0.30 + forearm 0.26 + half the 0.17 m hand (0.085, the
-    # centroid the segmentation sees) = 0.645, plus the shoulder girdle's play, rounded up: 0.73.
-    human_reach_m: float = 0.73
     # models/imitator_arm.sdf: upper arm 0.27 + forearm 0.25 + wrist to end effector 0.12.
     robot_reach_m: float = 0.64
-    # In front of (-y) and below the shoulder, where a forward-raised arm with a bent elbow puts the hand.
-    # At the nominal camera (160 x 120, 45 deg: focal 144.9 px, 1.104 cm per px at 1.6 m, scale 0.877)
-    # a 30 px radius hand circle becomes a 0.29 m circle in the x-z plane; about this centre (0.32 m
-    # from the shoulder) it stays between 0.27 and 0.55 m from the shoulder: inside 0.95 x 0.64 = 0.61,
-    # and clear of the arm's inner limit (~0.2 m with the elbow fully bent). tests/test_ik.py checks
-    # that Drake IK reaches such a circle everywhere.
+    # In front of (-y) and below the shoulder, where a forward-raised arm with a bent elbow puts the hand
+    # (0.32 m from the shoulder, clear of the arm's inner limit, ~0.2 m with the elbow fully bent).
     workspace_centre: tuple = (0.0, -0.25, -0.2)
     # Pull targets inside the reach, with a margin that keeps the arm off its straight-arm singularity.
     reach_fraction: float = 0.95
-    # Share of the change of log apparent hand size read as a change of distance (module doc; ours, the
-    # papers do not map size to depth). Measured on the 48 training takes of the default dataset
+    # Ours, the papers do not map size to depth. Measured on the 48 training takes of the default dataset
     # (/tmp/ds_default, gestures 1-4) from the demonstrator's ground truth: the least-squares slope of
     # log(depth / median depth) on -log(sqrt(area / median area)) over all frames is 0.245 (per gesture:
     # greeting 0.44, fanning 0.16, rotating -0.04, closer/away 0.45). A single slope for all gestures
     # because the retargeting runs before, and independently of, the classifier's verdict.
     depth_gain: float = 0.25
-    # Where the person's shoulder appears, image frame divided by the image height (x, y), or None.
-    # None: the path is centred on its median and placed at workspace_centre (shape only). Given: image
-    # x and y are measured from the shoulder, so the robot's hand lands where the person's did relative
-    # to the shoulder (scaled by the reach ratio): where a gesture is made is part of the gesture, and a
-    # classifier trained on people (the automated observer) sees it.
-    shoulder_image: tuple | None = None
 
     def validate(self) -> None:
         """Raises InvalidArgument if a field is out of range."""
-        if not (np.isfinite(self.fov_y_deg) and 0.0 < self.fov_y_deg < 180.0):
-            raise InvalidArgument("fov_y_deg", f"must be between 0 and 180 degrees, not {self.fov_y_deg!r}")
-        for name in ("nominal_distance_m", "human_reach_m", "robot_reach_m"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0.0):
-                raise InvalidArgument(name, f"must be a positive length in metres, not {value!r}")
+        if not (np.isfinite(self.robot_reach_m) and self.robot_reach_m > 0.0):
+            raise InvalidArgument("robot_reach_m", f"must be a positive length in metres, not {self.robot_reach_m!r}")
         centre = np.asarray(self.workspace_centre, dtype=float)
         if centre.shape != (3,) or not np.all(np.isfinite(centre)):
             raise InvalidArgument("workspace_centre", "must be 3 finite coordinates (metres, robot base frame)")
@@ -99,23 +83,8 @@ class RetargetConfig:
             raise InvalidArgument("depth_gain", f"must be in [0, 1], not {self.depth_gain!r}")
         if not (np.isfinite(self.reach_fraction) and 0.0 < self.reach_fraction <= 1.0):
             raise InvalidArgument("reach_fraction", f"must be in (0, 1], not {self.reach_fraction!r}")
-        if self.shoulder_image is not None:
-            shoulder = np.asarray(self.shoulder_image, dtype=float)
-            if shoulder.shape != (2,) or not np.all(np.isfinite(shoulder)):
-                raise InvalidArgument("shoulder_image", "must be None or 2 finite numbers (x, y divided by the "
-                                                        "image height)")
         if np.linalg.norm(centre) > self.reach_fraction * self.robot_reach_m:
             raise InvalidArgument("workspace_centre", "must lie within reach_fraction x robot_reach_m of the shoulder")
-
-    @property
-    def scale(self) -> float:
-        """Robot metres per human metre."""
-        return self.robot_reach_m / self.human_reach_m
-
-    def metres_per_pixel(self, image_height: int) -> float:
-        """Human-side metres per pixel at the nominal distance: d_0 / focal, focal = (h / 2) / tan(fov / 2)."""
-        focal = image_height / 2.0 / np.tan(np.deg2rad(self.fov_y_deg) / 2.0)
-        return self.nominal_distance_m / focal
 
 
 @dataclass(frozen=True)
@@ -164,12 +133,12 @@ def _check_path(centroid_px, area_px, found, image_size):
         raise InvalidArgument("image_size", f"must be (width, height) in pixels, not {image_size!r}") from None
     if width < 1 or height < 1:
         raise InvalidArgument("image_size", f"must be positive (width, height), not {image_size!r}")
-    return centroid, area, found, height
+    return centroid, area, found, width, height
 
 
-def retarget_hand_path(centroid_px, area_px, found, image_size, X_WB=None,
+def retarget_hand_path(centroid_px, area_px, found, image_size, K, X_WC, X_WB=None,
                        config: RetargetConfig | None = None) -> RetargetedPath:
-    """Maps the observed hand path onto the robot's workspace, scaled to its reach (see the module doc).
+    """Maps the observed hand path onto the robot's workspace along the camera's rays (see the module doc).
 
     Args:
         centroid_px: (T, 2) hand centroid per frame, image frame (x right, y up, origin at the image
@@ -177,42 +146,66 @@ def retarget_hand_path(centroid_px, area_px, found, image_size, X_WB=None,
         area_px: (T,) hand area per frame, pixels; positive where found.
         found: (T,) bool, whether the hand was found in the frame.
         image_size: (width, height) of the video, pixels.
+        K: (3, 3) the camera's intrinsics (gest_drake.core.camera.intrinsics).
+        X_WC: (4, 4) the camera's pose in the world (Drake's camera frame: X right, Y down, Z forward).
         X_WB: (4, 4) the robot base's pose in the world; None: identity (world = base frame).
-        config: the camera / person / robot numbers; None: :class:`RetargetConfig` defaults.
+        config: the robot numbers; None: :class:`RetargetConfig` defaults.
 
     Returns:
         A :class:`RetargetedPath` of T targets, all finite and within reach.
     """
     config = RetargetConfig() if config is None else config
     config.validate()
-    centroid, area, found, height = _check_path(centroid_px, area_px, found, image_size)
+    centroid, area, found, width, height = _check_path(centroid_px, area_px, found, image_size)
+    K = _check_intrinsics(K)
+    X_WC = check_pose(X_WC, "X_WC")
     X = np.eye(4) if X_WB is None else check_pose(X_WB, "X_WB")
-    centre = np.asarray(config.workspace_centre, dtype=float)
+    shoulder = X[:3, 3]
+    limit = config.reach_fraction * config.robot_reach_m
     num = found.size
     if not found.any():
-        targets = np.broadcast_to(centre, (num, 3)).copy()
+        targets = np.broadcast_to(X[:3, :3] @ np.asarray(config.workspace_centre, dtype=float) + shoulder, (num, 3)).copy()
         log_size = np.zeros(num)
     else:
         seen = np.flatnonzero(found)
-        xy = centroid[seen]
-        metres = config.scale * config.metres_per_pixel(height)
-        distance = config.nominal_distance_m * (np.median(area[seen]) / area[seen]) ** (0.5 * config.depth_gain)
-        if config.shoulder_image is None:
-            origin, base = np.median(xy, axis=0), centre
-        else:  # measured from the shoulder, which is the robot's base origin
-            origin, base = np.asarray(config.shoulder_image, dtype=float) * height, np.array([0.0, centre[1], 0.0])
-        offsets = np.column_stack([
-            (xy[:, 0] - origin[0]) * metres,  # image x -> +x
-            (distance - config.nominal_distance_m) * config.scale,  # closer to the camera -> -y
-            (xy[:, 1] - origin[1]) * metres,  # image y -> +z
-        ])
+        # World directions of the rays, scaled to unit depth along the optical axis.
+        rays = unproject(centroid[seen], K, width, height) @ X_WC[:3, :3].T
+        camera = X_WC[:3, 3]
+        centre = X[:3, :3] @ np.asarray(config.workspace_centre, dtype=float) + shoulder
+        median_ray = X_WC[:3, :3] @ np.median(unproject(centroid[seen], K, width, height), axis=0)
+        depth_0 = max(float(median_ray @ (centre - camera) / (median_ray @ median_ray)), 1e-3)
+        depth = depth_0 * (np.median(area[seen]) / area[seen]) ** (0.5 * config.depth_gain)
+        depth = _depth_within_reach(rays, depth, camera - shoulder, limit)
+        points = camera + rays * depth[:, None]
         frames = np.arange(num)
         # np.interp holds the first / last found value beyond the ends: the "edges held" of the doc.
-        targets = base + np.column_stack([np.interp(frames, seen, offsets[:, k]) for k in range(3)])
+        targets = np.column_stack([np.interp(frames, seen, points[:, k]) for k in range(3)])
         log_size = np.interp(frames, seen, 0.5 * np.log(area[seen] / np.median(area[seen])))
-    limit = config.reach_fraction * config.robot_reach_m
-    radius = np.linalg.norm(targets, axis=1)
+    # Rays that miss the reach sphere (and interpolated points between clipped ones): radially onto it.
+    offset = targets - shoulder
+    radius = np.linalg.norm(offset, axis=1)
     too_far = radius > limit
-    targets[too_far] *= (limit / radius[too_far])[:, None]
-    world = targets @ X[:3, :3].T + X[:3, 3]
-    return RetargetedPath(targets_base=targets, targets_world=world, valid=found.copy(), log_size=log_size)
+    targets[too_far] = shoulder + offset[too_far] * (limit / radius[too_far])[:, None]
+    base = (targets - X[:3, 3]) @ X[:3, :3]
+    return RetargetedPath(targets_base=base, targets_world=targets, valid=found.copy(), log_size=log_size)
+
+
+def _depth_within_reach(rays: np.ndarray, depth: np.ndarray, camera_from_shoulder: np.ndarray,
+                        limit: float) -> np.ndarray:
+    """Each depth moved to the nearest one whose point on its ray lies within ``limit`` of the shoulder;
+    for a ray that misses that sphere, the depth of the ray's point nearest the shoulder."""
+    # |c + D r|^2 = limit^2, c the camera seen from the shoulder: a D^2 + b D + e = 0.
+    a = np.einsum("ij,ij->i", rays, rays)
+    b = 2.0 * rays @ camera_from_shoulder
+    e = camera_from_shoulder @ camera_from_shoulder - limit ** 2
+    discriminant = b * b - 4.0 * a * e
+    root = np.sqrt(np.maximum(discriminant, 0.0))
+    near, far = (-b - root) / (2.0 * a), (-b + root) / (2.0 * a)
+    return np.where(discriminant >= 0.0, np.clip(depth, near, far), -b / (2.0 * a))
+
+
+def _check_intrinsics(K) -> np.ndarray:
+    K = np.asarray(K, dtype=float)
+    if K.shape != (3, 3) or not np.all(np.isfinite(K)) or not (K[0, 0] > 0 and K[1, 1] > 0):
+        raise InvalidArgument("K", "must be a 3x3 camera intrinsic matrix with positive focal lengths")
+    return K
