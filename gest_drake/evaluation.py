@@ -233,6 +233,9 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 human = confusion_table(labels[labels > 0], predicted[labels > 0])
                 section["human_confusion"] = human.tolist()
                 section["human_accuracy"] = float(np.trace(human[:, :4]) / max(human.sum(), 1))
+                # The observer's ceiling: how often it names the person's own take right (Table 3)
+                section["human_recognition"] = dict(zip([GESTURE_NAMES[g] for g in GESTURES],
+                                                        recognition_rates(human).tolist()))
                 random_idx = labels == 0
                 section["random_unidentified"] = (float(np.mean(predicted[random_idx] == 0))
                                                   if random_idx.any() else None)

@@ -74,9 +74,13 @@ def _markdown(results: dict, figures: list[str], timings: dict) -> str:
                 "diagonal)", "",
                 "The imitation is rendered by the take's camera in the take's room, run back through the same "
                 "perception and the same preset's classifier trained on human demonstrations (in place of "
-                "the paper's poll of people). Percent of takes recognised as the gesture performed.", ""]
-        header = ["gesture", "paper (poll)"] + [f"{p} {m}" for p, m in COLUMNS]
+                "the paper's poll of people). Percent of takes recognised as the gesture performed. The "
+                "demonstrator columns are the same classifier on the person's own takes: the observer's "
+                "ceiling.", ""]
+        header = (["gesture", "paper (poll)"] + [f"{p} demonstrator" for p in ("default", "paper")]
+                  + [f"{p} {m}" for p, m in COLUMNS])
         rows = [[NAMES[g], _f(paper["recognition"][NAMES[g]])]
+                + [_f(presets[p].get("human_recognition", {}).get(NAMES[g])) for p in ("default", "paper")]
                 + [_f(presets[p]["modes"][m].get("observer_recognition", {}).get(NAMES[g])) for p, m in COLUMNS]
                 for g in GESTURES]
         out += [_table(header, rows), ""]

@@ -30,7 +30,7 @@ def test_report_has_the_tables_the_plots_and_every_number(reports):
     folder = reports / "jobs1"
     results = json.loads((folder / "results.json").read_text())
     text = (folder / "report.md").read_text()
-    for heading in ("Table 1", "Table 2", "Table 3", "GRNN", "SSGA-2", "human demonstrations"):
+    for heading in ("Table 1", "Table 2", "Table 3", "default demonstrator", "GRNN", "SSGA-2", "human demonstrations"):
         assert heading in text
     for name in ("paths_greeting.png", "paths_fanning.png", "paths_rotating.png", "paths_closer_away.png",
                  "confusion.png", "ssga2_fig8.png", "neurons.png"):
@@ -38,6 +38,10 @@ def test_report_has_the_tables_the_plots_and_every_number(reports):
     for preset in ("default", "paper"):
         section = results["presets"][preset]
         assert len(section["grnn_rmse_deg"]) == 6
+        # The observer's ceiling: the share of each gesture's own takes recognised, from the confusion matrix
+        human = np.array(section["human_confusion"])
+        np.testing.assert_allclose(list(section["human_recognition"].values()),
+                                   100 * np.diag(human[:, :4]) / human.sum(axis=1), rtol=1e-12)
         for mode in ("visuomotor", "trajectory"):
             table = section["modes"][mode]
             assert set(table["table1"]) == {"greeting", "fanning", "rotating", "closer_away", "mean"}
