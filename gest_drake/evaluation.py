@@ -12,8 +12,10 @@ For each validation take of a dataset (gestures 1-4 and random motion):
    indicator of the gesture performed (seed 000 Table 1); the demonstrator's own hand is the ceiling.
 4. The automated observer (in place of seed 000's poll): the robot's imitation rendered by the take's
    camera in the take's room (gest_drake.demonstrator.robot_scene), run back through the same
-   perception and the same preset's classifier; Table 2 (confusion with an "unidentified" column) and
-   Table 3 (share recognised as the gesture performed).
+   perception (less its face prior: the robot has no face, and the prior boxed the robot's hand, the
+   only skin in view, as one) and the same preset's classifier; Table 2 (confusion with an
+   "unidentified" column) and Table 3 (share recognised as the gesture performed; beside it the same
+   classifier on the person's own takes, the observer's ceiling).
 
 The numbers come from the same numpy cores the Drake systems wrap, called directly (no simulator) so
 that hundreds of imitations fit in minutes; tests check the two paths agree. Work is spread over
@@ -94,14 +96,16 @@ def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, b
 
 def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, seed: int) -> list[int]:
     """The automated observer: the imitation rendered by the take's camera, observed, classified by
-    each model."""
+    each model. The perception is the people's (the defaults) without the face prior: the robot has no
+    face (HandConfig.face_prior)."""
+    from gest_drake.core.hand import HandConfig
     from gest_drake.demonstrator.robot_scene import render_imitation
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.observe import observe_frames
 
     spec = TakeSpec.from_json(spec_json)
     rendered = render_imitation(spec, trajectory)
-    observation = observe_frames(rendered.frames, spec.fps, seed=seed)
+    observation = observe_frames(rendered.frames, spec.fps, seed=seed, hand_config=HandConfig(face_prior=False))
     return [int(_model(folder).classify(observation).gesture) for folder in model_folders]
 
 

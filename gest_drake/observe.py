@@ -17,12 +17,13 @@ import numpy as np
 from gest_drake.errors import InvalidArgument
 
 
-def observe_frames(frames: np.ndarray, fps: float, seed: int = 0, name: str = "video") -> dict:
-    """Observes in-memory RGB frames (T x H x W x 3 uint8) with the perception diagram."""
+def observe_frames(frames: np.ndarray, fps: float, seed: int = 0, name: str = "video", hand_config=None) -> dict:
+    """Observes in-memory RGB frames (T x H x W x 3 uint8) with the perception diagram (``hand_config``: a
+    gest_drake.core.hand.HandConfig, None for the defaults)."""
     from gest_drake.diagrams import build_perception_diagram, run_perception
     from gest_drake.systems.video_source import VideoSource
 
-    return run_perception(build_perception_diagram(VideoSource(frames, fps, name=name), seed=seed))
+    return run_perception(build_perception_diagram(VideoSource(frames, fps, name=name), hand_config, seed=seed))
 
 
 def observe_video(path: os.PathLike | str, seed: int = 0, progress: bool = False) -> dict:

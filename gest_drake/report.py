@@ -73,7 +73,8 @@ def _markdown(results: dict, figures: list[str], timings: dict) -> str:
         out += ["## Table 3: the robot's gesture recognised by the automated observer (seed 000, Table 2's "
                 "diagonal)", "",
                 "The imitation is rendered by the take's camera in the take's room, run back through the same "
-                "perception and the same preset's classifier trained on human demonstrations (in place of "
+                "perception (without its face prior: the robot has no face, and the prior took its hand for "
+                "one) and the same preset's classifier trained on human demonstrations (in place of "
                 "the paper's poll of people). Percent of takes recognised as the gesture performed. The "
                 "demonstrator columns are the same classifier on the person's own takes: the observer's "
                 "ceiling.", ""]

@@ -150,3 +150,30 @@ def test_config_errors_name_the_argument():
         HandTracker(HandConfig(batch=120))
     with pytest.raises(InvalidArgument, match="^evaluations"):
         HandTracker(HandConfig(evaluations=310))
+
+
+def _pulsing_blob(frames: int = 40) -> np.ndarray:
+    """A skin-coloured upright ellipse high in the picture, growing and shrinking in place (a hand moving
+    in depth) on a grey wall: the only skin in view, as the robot's mitt is."""
+    import cv2
+
+    rng = np.random.default_rng(0)
+    out = []
+    for k in range(frames):
+        image = np.full((120, 160, 3), (110, 120, 130), np.uint8)
+        scale = 1.0 + 0.25 * np.sin(2 * np.pi * k / 20)
+        cv2.ellipse(image, (60, 40), (int(round(6 * scale)), int(round(10 * scale))), 0, 0, 360, (205, 150, 120), -1)
+        out.append(np.clip(image.astype(int) + rng.integers(-3, 4, image.shape), 0, 255).astype(np.uint8))
+    return np.array(out)
+
+
+def test_without_the_face_prior_the_only_skin_in_view_is_tracked():
+    frames = _pulsing_blob()
+    # With the prior it is the highest compact persistent skin: boxed as a face, never found.
+    assert not any(o.found for o in segment_video(frames, config=HandConfig(), seed=0))
+    observed = segment_video(frames, config=HandConfig(face_prior=False), seed=0)
+    found = np.array([o.found for o in observed])
+    assert found[5:].all()
+    # Column 60, row 40 in the image frame (x right, y up, origin at the centre of 160 x 120), by hand.
+    centroids = np.array([o.centroid for o in observed if o.found])
+    np.testing.assert_allclose(np.median(centroids, axis=0), [60 - 79.5, 59.5 - 40], atol=0.5)

@@ -133,6 +133,11 @@ class HandConfig:
     face_fill: float = 0.5  # smallest share of its bounding box a face blob fills (face and neck: 0.6-0.85)
     face_blob_fill: float = 0.3  # ... and any face candidate (furniture outlines at the frame's edge: ~0.2)
     face_margin: int = 2  # pixels added around the face box
+    # False: no face box. For a scene with no face in it, such as the robot that the automated observer
+    # watches (gest_drake.evaluation): there the highest compact blob of persistent skin is the robot's
+    # hand, held still while it moves in depth, and the prior boxed it (or its top half, as a face above
+    # its neck). Persistent skin still needs acquire_motion_persistent to start a track.
+    face_prior: bool = True
 
 
 def _circular_hue_distance(h: np.ndarray, centre: float) -> np.ndarray:
@@ -473,7 +478,7 @@ class HandTracker:
         prob8 = self.colour.backproject_hsv(hsv)
         # 1b. face prior: the face box is no target colour (prob8 is this frame's own array)
         persistence = self._skin_persistence(prob8, state.skin_persistence)
-        face = self._face_box(persistence, height, width)
+        face = self._face_box(persistence, height, width) if c.face_prior else None
         tracking = state.last is not None and state.last.found
         if face is not None and tracking and _box_holds(face, state.best[:2]):
             # The track is on the persistent blob: a hand pausing at the turn of a gesture (greeting). The

@@ -110,10 +110,12 @@ class SSGA2Config:
     # the 3 redundant degrees of freedom from wandering.
     mu: float = 0.01
     # --- apparent size (ours, not in seed 001; module doc): metres of end-effector distance that one unit
-    # of log apparent-size error costs. 0.1: a 10 % size error (0.1 in log) costs as much as a 1 cm
-    # miss, the tracking error the position term already achieves (mean f_p 2.4 cm, evaluation report),
-    # so the size is matched with the redundant joints without giving up the path.
-    size_weight: float = 0.1
+    # of log apparent-size error costs. 0.3: a 10 % size error (0.1 in log) costs as much as a 3 mm miss,
+    # the tracking error the position term achieves (f_p 0.3 cm). Measured on the default dataset's
+    # closer/away validation takes (evaluate's trajectory mode, knowledge database included): the mitt's
+    # modelled size change reaches 70 % of the person's (standard deviation of log size) at 0.1, 85 % at
+    # 0.3 and 87 % at 0.5, while f_p grows from 0.24 to 0.29 and 0.37 cm; 0.3 is the knee.
+    size_weight: float = 0.3
     # --- seed 001 Eq. 3: beta_j, the spread of the initial population around a seed (radians, ours;
     # a seeded second trial ended within 5 % of the same cost for beta from 0 to 0.2, measured at T = 30) ---
     init_beta: tuple[float, ...] = (0.05, 0.05, 0.05, 0.05, 0.05, 0.05)
