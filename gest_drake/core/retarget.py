@@ -161,18 +161,19 @@ def retarget_hand_path(centroid_px, area_px, found, image_size, K, X_WC, X_WB=No
     X_WC = check_pose(X_WC, "X_WC")
     X = np.eye(4) if X_WB is None else check_pose(X_WB, "X_WB")
     shoulder = X[:3, 3]
+    centre = X[:3, :3] @ np.asarray(config.workspace_centre, dtype=float) + shoulder  # world frame
     limit = config.reach_fraction * config.robot_reach_m
     num = found.size
     if not found.any():
-        targets = np.broadcast_to(X[:3, :3] @ np.asarray(config.workspace_centre, dtype=float) + shoulder, (num, 3)).copy()
+        targets = np.broadcast_to(centre, (num, 3)).copy()
         log_size = np.zeros(num)
     else:
         seen = np.flatnonzero(found)
-        # World directions of the rays, scaled to unit depth along the optical axis.
-        rays = unproject(centroid[seen], K, width, height) @ X_WC[:3, :3].T
+        # The rays in the camera frame, scaled to unit depth along the optical axis, then in the world.
+        rays_camera = unproject(centroid[seen], K, width, height)
+        rays = rays_camera @ X_WC[:3, :3].T
         camera = X_WC[:3, 3]
-        centre = X[:3, :3] @ np.asarray(config.workspace_centre, dtype=float) + shoulder
-        median_ray = X_WC[:3, :3] @ np.median(unproject(centroid[seen], K, width, height), axis=0)
+        median_ray = X_WC[:3, :3] @ np.median(rays_camera, axis=0)
         depth_0 = max(float(median_ray @ (centre - camera) / (median_ray @ median_ray)), 1e-3)
         depth = depth_0 * (np.median(area[seen]) / area[seen]) ** (0.5 * config.depth_gain)
         depth = _depth_within_reach(rays, depth, camera - shoulder, limit)
