@@ -177,3 +177,39 @@ def test_without_the_face_prior_the_only_skin_in_view_is_tracked():
     # Column 60, row 40 in the image frame (x right, y up, origin at the centre of 160 x 120), by hand.
     centroids = np.array([o.centroid for o in observed if o.found])
     np.testing.assert_allclose(np.median(centroids, axis=0), [60 - 79.5, 59.5 - 40], atol=0.5)
+
+
+def _raised_hand_beside_face(frames: int = 40) -> np.ndarray:
+    """A still face-shaped skin ellipse (column 100, row 45) and, beside it and higher, a skin ellipse
+    growing and shrinking in place (column 60, row 30: a hand raised and moving in depth) on a grey wall."""
+    import cv2
+
+    rng = np.random.default_rng(1)
+    out = []
+    for k in range(frames):
+        image = np.full((120, 160, 3), (110, 120, 130), np.uint8)
+        scale = 1.0 + 0.25 * np.sin(2 * np.pi * k / 20)
+        cv2.ellipse(image, (100, 45), (7, 10), 0, 0, 360, (205, 150, 120), -1)
+        cv2.ellipse(image, (60, 30), (int(round(6 * scale)), int(round(10 * scale))), 0, 0, 360, (205, 150, 120), -1)
+        out.append(np.clip(image.astype(int) + rng.integers(-3, 4, image.shape), 0, 255).astype(np.uint8))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("config", [HandConfig(), HandConfig(face_max_motion=float("inf"))], ids=["moving", "motion-blind"])
+def test_a_hand_raised_beside_the_face_is_not_taken_for_it(config):
+    """The raised hand is the highest compact blob of persistent skin. The prior used to box it as the face
+    (face_max_motion = inf restores that): the hand was never found. Its box moves, the face beside it
+    does not, so the face is boxed and the whole hand is tracked."""
+    observed = segment_video(_raised_hand_beside_face(), config=config, seed=0)
+    found = np.array([o.found for o in observed])
+    if np.isinf(config.face_max_motion):
+        assert found.mean() < 0.2
+        return
+    assert found[5:].all()
+    # the hand's centre: column 60, row 30 in the image frame (x right, y up, origin at the centre of 160 x 120)
+    centroids = np.array([o.centroid for o in observed[5:]])
+    np.testing.assert_allclose(np.median(centroids, axis=0), [60 - 79.5, 59.5 - 30], atol=0.5)
+    # the whole hand, not its rim: the area follows the ellipse's (pi a b, a = 6 s, b = 10 s)
+    scale = 1.0 + 0.25 * np.sin(2 * np.pi * np.arange(5, 40) / 20)
+    areas = np.array([o.area for o in observed[5:]])
+    assert np.median(areas / (np.pi * 60 * scale ** 2)) > 0.85

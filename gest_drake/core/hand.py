@@ -106,7 +106,9 @@ class HandConfig:
     # --- found / not found (ours) ---
     min_area_frac: float = 0.001  # smallest hand mask, fraction of the image (19 px at 160 x 120)
     acquire_motion: float = 0.25  # mean motion energy inside the mask needed to start a track
-    acquire_motion_persistent: float = 0.5  # ... on persistent skin (the face prior's): the face is there
+    # ... on persistent skin (the face prior's): the face is there. 0.35, not more: a hand raised and moving
+    # in depth has motion only along its rim, a mean of ~0.4 over its mask (closer/away g4_024: 0.43)
+    acquire_motion_persistent: float = 0.35
     # mean motion energy needed to keep a track: high enough that a hand hanging still beside the body (real
     # clip 2m_Clear/clip_2) is let go within ~9 frames, so the track moves on to the arm that moves
     keep_motion: float = 0.15
@@ -133,6 +135,14 @@ class HandConfig:
     face_fill: float = 0.5  # smallest share of its bounding box a face blob fills (face and neck: 0.6-0.85)
     face_blob_fill: float = 0.3  # ... and any face candidate (furniture outlines at the frame's edge: ~0.2)
     face_margin: int = 2  # pixels added around the face box
+    # A hand raised beside the head and moving in depth (closer/away) is the highest compact blob of
+    # persistent skin: the prior boxed it as the face, and the track hung on the wrist below the box for
+    # up to 70 frames. So when the highest blob's box has a mean motion energy of this or more and a blob
+    # beside it (rows overlapping) is face-shaped with less, that one is the face. On the default
+    # dataset's 160 takes the boxes on faces have a mean energy of 0.03 (99th percentile 0.12), those on
+    # hands 0.66 (10th percentile 0.35). Real faces move more (20 real clips: median 0.12, 90th
+    # percentile 0.40), hence not motion alone.
+    face_max_motion: float = 0.25
     # False: no face box. For a scene with no face in it, such as the robot that the automated observer
     # watches (gest_drake.evaluation): there the highest compact blob of persistent skin is the robot's
     # hand, held still while it moves in depth, and the prior boxed it (or its top half, as a face above
@@ -473,24 +483,8 @@ class HandTracker:
         geo = self._geometry(height, width)
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(state.frame_index)]))
 
-        # 1. colour
-        hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
-        prob8 = self.colour.backproject_hsv(hsv)
-        # 1b. face prior: the face box is no target colour (prob8 is this frame's own array)
-        persistence = self._skin_persistence(prob8, state.skin_persistence)
-        face = self._face_box(persistence, height, width) if c.face_prior else None
-        tracking = state.last is not None and state.last.found
-        if face is not None and tracking and _box_holds(face, state.best[:2]):
-            # The track is on the persistent blob: a hand pausing at the turn of a gesture (greeting). The
-            # face itself is boxed from the first frame, so a track never starts on it.
-            face = None
-        if face is not None:
-            prob8[face] = 0
-        prob = prob8.astype(np.float32)
-        prob *= np.float32(1.0 / 255.0)
+        # 1. motion energy (first: the face prior needs it)
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
-
-        # 2. motion energy
         if state.previous_grey is None:
             energy = np.zeros((height, width), np.float32)
         else:
@@ -501,6 +495,23 @@ class HandTracker:
                 difference = cv2.dilate(difference, self._motion_kernel)
             energy = state.motion_energy * np.float32(c.motion_decay)
             np.maximum(energy, cv2.LUT(difference, self._motion_grade), out=energy)
+
+        # 2. colour
+        hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
+        prob8 = self.colour.backproject_hsv(hsv)
+        # 2b. face prior: the face box is no target colour (prob8 is this frame's own array)
+        persistence = self._skin_persistence(prob8, state.skin_persistence)
+        face = self._face_box(persistence, energy, height, width) if c.face_prior else None
+        tracking = state.last is not None and state.last.found
+        if face is not None and tracking and _box_holds(face, state.best[:2]):
+            # The track is on the persistent blob: a hand pausing at the turn of a gesture (greeting). The
+            # face itself is boxed from the first frame, so a track never starts on it.
+            face = None
+        if face is not None:
+            prob8[face] = 0
+        prob = prob8.astype(np.float32)
+        prob *= np.float32(1.0 / 255.0)
+
         # fmap = w - eta (1 - p), w = p (still + (1 - still) E) [x prior]
         fmap = energy * np.float32(1 - c.still_weight)
         fmap += np.float32(c.still_weight)
@@ -650,9 +661,12 @@ class HandTracker:
         decay = self.config.face_persistence_decay
         return cv2.addWeighted(previous, decay, current, 1.0 - decay, 0.0)
 
-    def _face_box(self, persistence: np.ndarray, height: int, width: int) -> tuple[slice, slice] | None:
+    def _face_box(self, persistence: np.ndarray, energy: np.ndarray, height: int,
+                  width: int) -> tuple[slice, slice] | None:
         """The face as (rows, cols) slices of the image, or None: the highest compact blob of persistent
-        skin (area, upright aspect, filled, clear of the image border; see HandConfig face_*)."""
+        skin (area, upright aspect, filled, clear of the image border; see HandConfig face_*), or the
+        still face-shaped blob beside it when the highest one's box moves like a hand (mean motion
+        ``energy`` of ``face_max_motion`` or more)."""
         c = self.config
         sub = self._subsampling(height, width)
         persistent = (persistence >= c.face_persistence).view(np.uint8)
@@ -668,21 +682,37 @@ class HandTracker:
         cols_sub = persistent.shape[1]
         # Candidates: blobs of a face's area clear of the border, and blob-like (furniture outlines and the
         # wall's colour noise fill far less of their box). The highest one is the face if it is shaped like
-        # one; otherwise there is no face this frame (never a lower blob: that is a resting hand).
+        # one; otherwise there is no face this frame (never a lower blob: that is a resting hand), unless
+        # it moves like a hand and a still face-shaped blob lies beside it.
         candidate = ((area_frac >= c.face_min_area_frac) & (area_frac <= c.face_max_area_frac)
                      & (fill >= c.face_blob_fill) & (aspect <= c.face_aspect[1])
                      & (left > 0) & (top > 0) & (left + w < cols_sub))
         if not candidate.any():
             return None
-        k = np.flatnonzero(candidate)[top[candidate].argmin()]
-        if not (c.face_aspect[0] <= aspect[k] <= c.face_aspect[1] and fill[k] >= c.face_fill):
-            return None
-        box_h = min(float(h[k]), 1.5 * float(w[k]))  # the face, not the whole neck and chest below it
         m = c.face_margin
-        r0, c0 = max(int(top[k]) * sub - m, 0), max(int(left[k]) * sub - m, 0)
-        r1 = min(int(np.ceil((top[k] + box_h) * sub)) + m, height)
-        c1 = min(int(left[k] + w[k]) * sub + m, width)
-        return slice(r0, r1), slice(c0, c1)
+
+        def box_of(k: int) -> tuple[slice, slice]:
+            box_h = min(float(h[k]), 1.5 * float(w[k]))  # the face, not the whole neck and chest below it
+            r0, c0 = max(int(top[k]) * sub - m, 0), max(int(left[k]) * sub - m, 0)
+            r1 = min(int(np.ceil((top[k] + box_h) * sub)) + m, height)
+            c1 = min(int(left[k] + w[k]) * sub + m, width)
+            return slice(r0, r1), slice(c0, c1)
+
+        def face_shaped(k: int) -> bool:
+            return c.face_aspect[0] <= aspect[k] <= c.face_aspect[1] and fill[k] >= c.face_fill
+
+        order = np.flatnonzero(candidate)[np.argsort(top[candidate], kind="stable")]
+        highest, highest_box = order[0], box_of(order[0])
+        if float(energy[highest_box].mean()) >= c.face_max_motion:
+            # The highest blob moves like a hand: a hand raised beside the head. A still, face-shaped blob
+            # beside it (their rows overlap) is the face. Not motion alone: on real video a face often moves
+            # as much, and the still blob found lower down is then a resting hand.
+            for k in order[1:]:
+                box = box_of(k)
+                if (box[0].start < highest_box[0].stop and face_shaped(k)
+                        and float(energy[box].mean()) < c.face_max_motion):
+                    return box
+        return highest_box if face_shaped(highest) else None
 
     def _blob_seeds(self, prob8: np.ndarray, energy: np.ndarray, geo: _Geometry) -> np.ndarray:
         """Templates on the blobs of moving target-colour pixels (one per blob, circles of the blob's area),
