@@ -40,7 +40,8 @@ def test_report_has_the_tables_the_plots_and_every_number(reports):
         assert len(section["grnn_rmse_deg"]) == 6
         # The observer's ceiling: the share of each gesture's own takes recognised, from the confusion matrix
         human = np.array(section["human_confusion"])
-        np.testing.assert_allclose(list(section["human_recognition"].values()),
+        names = ("greeting", "fanning", "rotating", "closer_away")  # the confusion matrix's rows (the JSON sorts keys)
+        np.testing.assert_allclose([section["human_recognition"][name] for name in names],
                                    100 * np.diag(human[:, :4]) / human.sum(axis=1), rtol=1e-12)
         for mode in ("visuomotor", "trajectory"):
             table = section["modes"][mode]
