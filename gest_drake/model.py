@@ -35,8 +35,12 @@ from gest_drake.store import atomic_directory, load_npz, read_json_object, save_
 FORMAT = "gest-drake-model"
 # 2: the default preset's per-gesture GRNNs (grnn_gesture_<g>.npz). A version 1 folder still loads: it
 # has none, so its visuo-motor map is the GRNN of all gestures, as when it was trained.
-FORMAT_VERSION = 2
+# 3: the default preset's per-take features changed (path anisotropy, path descriptors weighted twice), so
+# a default-preset folder of version 1 or 2 holds a classifier of other features and is refused; a
+# paper-preset one (SNN pulse sums only, unchanged) still loads.
+FORMAT_VERSION = 3
 OLDEST_READABLE_VERSION = 1
+OLDEST_READABLE_DEFAULT_VERSION = 3
 MANIFEST = "manifest.json"
 KNOWLEDGE_FILE = "knowledge.sqlite"
 # Sigma grid of the default preset's grouped cross-validation (features are standardised, so sigma is in
@@ -304,6 +308,9 @@ def read_model_manifest(folder: Path) -> dict:
         raise GestDrakeError(f"{path}: a format version {version} model lists gesture_grnns; train the model again")
     if manifest.get("preset") not in ("paper", "default"):
         raise GestDrakeError(f"{path} names no known preset ({manifest.get('preset')!r})")
+    if manifest["preset"] == "default" and version < OLDEST_READABLE_DEFAULT_VERSION:
+        raise GestDrakeError(f"{folder} is a default-preset model of the older format version {version}, whose "
+                             "classifier was trained on other take features; train it again")
     return manifest
 
 

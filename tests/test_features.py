@@ -36,16 +36,16 @@ def test_rotation_of_a_circle_is_its_signed_angular_step():
     for ccw in (True, False):
         hand = _circle(T=T, omega=2 * np.pi * 4 / T, ccw=ccw)
         f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=30.0)
-        elongation, rotation, size_var, extent, speed = f[PATH]
+        anisotropy, rotation, size_var, extent, speed = f[PATH]
         omega = 2 * np.pi * 4 / T
         assert rotation == pytest.approx(np.sin(omega) * (1 if ccw else -1), rel=1e-9)
-        assert abs(elongation) < 1e-9 and size_var == pytest.approx(0.0, abs=1e-9)
+        assert abs(anisotropy) < 1e-9 and size_var == pytest.approx(0.0, abs=1e-9)
         # extent sqrt(var x + var y) = r; mean s = sqrt(area); both divided by the image height.
         assert extent == pytest.approx(20.0 / np.sqrt(150.0), rel=1e-9)
         assert speed == pytest.approx(2 * 20.0 * np.sin(omega / 2) / np.sqrt(150.0), rel=1e-9)
 
 
-def test_elongation_and_size_variation_by_hand():
+def test_anisotropy_and_size_variation_by_hand():
     T = 200
     t = np.arange(T)
     hand = np.zeros((T, 4))
@@ -57,9 +57,24 @@ def test_elongation_and_size_variation_by_hand():
     f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=30.0)
     x, y = hand[:, 1], hand[:, 2]
     path = f[PATH]
-    assert path[0] == pytest.approx(0.5 * np.log(x.var() / y.var()), rel=1e-6)
+    # (std x - std y) / mean size: about (30 - 3) / sqrt 2 / 10.7 = 1.8 hand sizes
+    assert path[0] == pytest.approx((x.std() - y.std()) / side.mean(), rel=1e-6)
+    assert path[0] > 1.5
     assert path[2] == pytest.approx(side.std() / side.mean(), rel=1e-9)
-    assert path[0] > 2.0 and abs(path[1]) < 0.02   # long horizontal path, barely turning
+    assert abs(path[1]) < 0.02   # barely turning
+
+
+def test_anisotropy_of_a_hand_that_hardly_moves_is_small():
+    """A hand that stays in place (moving in depth) has a path anisotropy near 0 whatever the direction
+    of its jitter: the log ratio of spreads used before gave it up to +-3."""
+    T = 120
+    t = np.arange(T)
+    hand = np.zeros((T, 4))
+    hand[:, 0] = 1
+    hand[:, 2] = 0.5 * np.sin(0.3 * t)         # half a pixel of vertical jitter, no horizontal motion
+    hand[:, 3] = (12 + 3 * np.sin(0.2 * t)) ** 2
+    path = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=30.0)[PATH]
+    assert -0.05 < path[0] < 0.0     # -(0.5 / sqrt 2) / 12: a thirtieth of a hand size
 
 
 def test_streaming_equals_the_whole_take_and_misses_are_skipped():

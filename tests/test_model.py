@@ -11,7 +11,7 @@ import pytest
 
 from gest_drake.cli import main
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.model import FORMAT_VERSION, GestureModel
+from gest_drake.model import FORMAT_VERSION, GestureModel, read_model_manifest
 from gest_drake.observe import observe_video
 from gest_drake.training import dataset_takes
 
@@ -99,11 +99,16 @@ def test_damaged_foreign_and_newer_model_folders_are_clear_errors(small_model, t
     (folder / "grnn_gesture_2.npz").unlink()
     with pytest.raises(GestDrakeError, match="grnn_gesture_2.npz does not exist"):
         GestureModel.load(folder)
-    folder = _copy(small_model, tmp_path / "v1")  # a version 1 folder: no per-gesture GRNNs, still readable
+    folder = _copy(small_model, tmp_path / "v2")  # a default-preset classifier of the version 2 take features
     manifest = json.loads((folder / "manifest.json").read_text())
-    manifest.update(format_version=1, gesture_grnns=[])
+    manifest.update(format_version=2)
     (folder / "manifest.json").write_text(json.dumps(manifest))
-    assert GestureModel.load(folder).gesture_grnns == {}
+    with pytest.raises(GestDrakeError, match="default-preset model of the older format version 2.*train it again"):
+        GestureModel.load(folder)
+    # a paper-preset version 1 manifest (pulse sums only: unchanged features, no per-gesture GRNNs) still reads
+    manifest.update(format_version=1, gesture_grnns=[], preset="paper")
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    assert read_model_manifest(folder)["format_version"] == 1
     manifest["format_version"] = 0
     (folder / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(GestDrakeError, match="older format version 0; train it again"):

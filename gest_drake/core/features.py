@@ -16,10 +16,10 @@ Per take (SOM input, seed 001 section 2.2):
 
 - ``paper``: the SNN's pulse sums divided by the number of frames (25).
 - ``default``: the pulse sums (25), the direction distribution of the whole take (12), the MST
-  pattern-angle distribution (12) and five path descriptors: elongation log(std x / std y), rotation
-  (the mean signed angular step of the hand about the path's centre, radians per frame, positive
-  counterclockwise), size variation std(s) / mean(s) and path extent sqrt(var x + var y) / mean(s) with
-  s = sqrt(area), and the mean speed |dG| / mean(s) per frame; and the rhythm of the motion: the power
+  pattern-angle distribution (12) and five path descriptors: anisotropy (std x - std y) / mean(s),
+  rotation (the mean signed angular step of the hand about the path's centre, radians per frame,
+  positive counterclockwise), size variation std(s) / mean(s) and path extent sqrt(var x + var y) /
+  mean(s) with s = sqrt(area), and the mean speed |dG| / mean(s) per frame; and the rhythm of the motion: the power
   spectrum of the centred hand path and size (x, y, s) at 0.2-3.0 Hz, summed in 6 bands and divided
   by the total, and the share of the power within 0.2 Hz of the strongest frequency (7). The four
   gestures are periodic with one rhythm; random motion spreads its power, so the rhythm features
@@ -50,8 +50,6 @@ _BAND_STARTS = np.linspace(0, len(SPECTRUM_HZ), N_BANDS + 1).astype(int)[:-1]
 _PEAK_HALF_WIDTH = 2  # bins on each side of the strongest frequency (0.1 Hz apart)
 N_RHYTHM = N_BANDS + 1
 TAKE_FEATURES = {"paper": N_PULSES, "default": N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM}
-# Elongation is clipped so a take whose hand moves along one axis only stays finite.
-_MAX_LOG_ELONGATION = 3.0
 
 
 def check_preset(preset: str) -> str:
@@ -220,7 +218,6 @@ class TakeSums:
         sxx, syy, _ = self["sum_sq"] / n
         var_x, var_y = max(sxx - mean[0] ** 2, 0.0), max(syy - mean[1] ** 2, 0.0)
         tiny = 1e-12
-        elongation = np.clip(0.5 * np.log((var_x + tiny) / (var_y + tiny)), -_MAX_LOG_ELONGATION, _MAX_LOG_ELONGATION)
         pairs = self["pairs"][0]
         rotation = 0.0
         if pairs > 0 and var_x + var_y > tiny:
@@ -234,9 +231,14 @@ class TakeSums:
         # E[s^2] - E[s]^2 cancels to rounding noise (~1e-16 mean^2) for a constant size: call that zero.
         var_s = var_s if var_s > 1e-12 * mean_s ** 2 else 0.0
         if mean_s <= tiny:
-            return np.array([elongation, rotation, 0.0, 0.0, 0.0])
+            return np.array([0.0, rotation, 0.0, 0.0, 0.0])
         step = self["sum_step"][0] / pairs if pairs else 0.0
-        return np.array([elongation, rotation, np.sqrt(var_s) / mean_s, np.sqrt(var_x + var_y) / mean_s,
+        # Anisotropy in hand sizes, not the scale-free log(std x / std y) of earlier versions: that ratio of
+        # two tiny spreads is noise for a hand that hardly moves across the image (closer/away: its
+        # standard deviation over the default dataset's training takes was 0.85, fanning's 0.26), and it
+        # put closer/away takes filmed from above beside fanning.
+        anisotropy = (np.sqrt(var_x) - np.sqrt(var_y)) / mean_s
+        return np.array([anisotropy, rotation, np.sqrt(var_s) / mean_s, np.sqrt(var_x + var_y) / mean_s,
                          step / mean_s])
 
 
@@ -267,15 +269,22 @@ def running_take_features(preset: str, hand_state: np.ndarray, direction: np.nda
     return np.array(rows).reshape(len(hand_state), TAKE_FEATURES[check_preset(preset)])
 
 
+# Total weight of each group of per-take features (pulse sums, direction distribution, MST angle
+# distribution, path descriptors, rhythm). The path descriptors count twice: they say what shape the
+# motion has. Chosen by leave-one-take-out cross-validation on the default dataset's 48 training takes
+# (SOM seeds 0-2), with the anisotropy above: closer/away 83 -> 94% recognised, greeting 97 -> 100%,
+# fanning 100 -> 97%, rotating 81 -> 83%.
+_GROUP_WEIGHTS = ((N_PULSES, 1.0), (N_DIRECTIONS, 1.0), (N_DIRECTIONS, 1.0), (5, 2.0), (N_RHYTHM, 1.0))
+
+
 def take_feature_weights(preset: str) -> np.ndarray | None:
-    """Weights of the SOM's standardised features: each group (pulse sums, direction distribution, MST
-    angle distribution, path descriptors, rhythm) gets the same total weight, 1 / sqrt(group size) per feature,
-    so the 25 pulse sums do not outvote the 5 path descriptors. None (all equal) for the paper preset."""
+    """Weights of the SOM's standardised features: a group of n features with total weight g
+    (_GROUP_WEIGHTS) weighs g / sqrt(n) per feature, so the 25 pulse sums do not outvote the 5 path
+    descriptors. None (all equal) for the paper preset."""
     check_preset(preset)
     if preset == "paper":
         return None
-    groups = (N_PULSES, N_DIRECTIONS, N_DIRECTIONS, 5, N_RHYTHM)
-    return np.concatenate([np.full(n, 1.0 / np.sqrt(n)) for n in groups])
+    return np.concatenate([np.full(n, weight / np.sqrt(n)) for n, weight in _GROUP_WEIGHTS])
 
 
 # The GRNN's joint angles are smoothed over time before they drive the arm: an exponential moving
