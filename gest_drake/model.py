@@ -56,9 +56,10 @@ def som_side(train_takes: int) -> int:
     """Side of the square SOM for ``train_takes`` training takes: floor(sqrt(0.75 n)), from 2 to 6."""
     return int(np.clip(np.floor(np.sqrt(0.75 * train_takes)), 2, SOM_ROWS))
 # "Unidentified" beyond 2 x the 95th percentile of the training takes' distances to their nodes (the
-# SOMClassifier's default). Checked on the default dataset's validation and random takes with the final
-# perception (factor 1.6: 89% of gestures right, 95% of random motions unidentified; 2.0: 97% and 80%;
-# 2.2: 98% and 70%), so the reported figures are not independent of that choice.
+# SOMClassifier's default). Checked on the default dataset's validation and random takes, so the reported
+# figures are not independent of that choice. With the format 3 take features and the perception of
+# this version: factor 1.6: 97% of gestures right, 95% of random motions unidentified; 2.0: 99% and 80%;
+# 2.2: 99% and 55% (with the version 2 features: 89/95, 97/80 and 98/70).
 SOM_REJECT_FACTOR = 2.0
 
 
