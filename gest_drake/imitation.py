@@ -301,12 +301,10 @@ def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, g
         (SSGA2Result, seeded from the database, the IK seed T x 6).
     """
     from gest_drake.core.kinematics import forward_kinematics
-    from gest_drake.core.ssga import ssga2
+    from gest_drake.core.ssga import check_targets, ssga2
     from gest_drake.robot.ik import solve_path_ik
 
-    targets = np.asarray(targets, dtype=float)
-    if targets.ndim != 2 or targets.shape[1] not in (3, 4) or len(targets) == 0:
-        raise InvalidArgument("targets", f"must be a (T, 3) path or (T, 4) path and log sizes, not shape {targets.shape}")
+    targets = check_targets(targets)  # before slicing: SSGA-2's own check
     positions = targets[:, :3]
     lower, upper = chain.position_lower, chain.position_upper
     seeds, seeded = [], False

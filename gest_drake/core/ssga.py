@@ -192,6 +192,12 @@ def _split_errors(reached: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray,
     return distance, size
 
 
+def _tracking_errors(reached: np.ndarray, targets: np.ndarray, size_weight: float) -> np.ndarray:
+    """e_t (module doc) of (..., C) FK outputs against (..., C) targets: distance + size_weight |log-size error|."""
+    distance, size = _split_errors(reached, targets)
+    return distance + size_weight * size
+
+
 def _evaluate_fk(forward_kinematics: ForwardKinematics, q: np.ndarray, columns: int) -> np.ndarray:
     """forward_kinematics of (N, 6) configurations, checked to be (N, columns) and finite."""
     reached = np.asarray(forward_kinematics(q), dtype=float)
@@ -209,8 +215,7 @@ def _position_errors(q: np.ndarray, targets: np.ndarray, forward_kinematics: For
     """Per-configuration tracking errors e_t (module doc) of (N, T, 6) trajectories, one batched FK call; (N, T)."""
     n, steps = q.shape[:2]
     reached = _evaluate_fk(forward_kinematics, q.reshape(-1, N_JOINTS), targets.shape[1])
-    distance, size = _split_errors(reached.reshape(n, steps, -1), targets[None])
-    return distance + size_weight * size
+    return _tracking_errors(reached.reshape(n, steps, -1), targets[None], size_weight)
 
 
 def _step_squares(q: np.ndarray) -> np.ndarray:
@@ -239,7 +244,7 @@ def cost_terms(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKi
         (f_p, f_d), each (P,): mean tracking error (metres; with 3 columns the mean end-effector distance)
         and sum of squared joint steps (rad^2).
     """
-    targets = _check_targets(targets)
+    targets = check_targets(targets)
     q = np.asarray(q, dtype=float)
     if q.ndim == 2:
         q = q[None]
@@ -258,7 +263,8 @@ def cost(q: np.ndarray, targets: np.ndarray, forward_kinematics: ForwardKinemati
 
 
 # ----- input checks -----
-def _check_targets(targets) -> np.ndarray:
+def check_targets(targets) -> np.ndarray:
+    """``targets`` as a float (T, 3) path or (T, 4) path and log sizes, T >= 1, finite; else InvalidArgument."""
     targets = np.asarray(targets, dtype=float)
     if targets.ndim != 2 or targets.shape[1] not in (3, 4):
         raise InvalidArgument("targets", f"must be a (T, 3) path in metres (or (T, 4) with log sizes), not shape "
@@ -334,7 +340,7 @@ def ssga2(targets: np.ndarray, forward_kinematics: ForwardKinematics, lower: np.
     """
     config = config or SSGA2Config()
     config.validate()
-    targets = _check_targets(targets)
+    targets = check_targets(targets)
     lower, upper = _check_limits(lower, upper)
     seeds = _check_seeds(seeds, targets.shape[0], lower, upper)
     steps = targets.shape[0]
@@ -394,8 +400,8 @@ def ssga2(targets: np.ndarray, forward_kinematics: ForwardKinematics, lower: np.
         stale[r, k + 1] = True
 
         # incremental evaluation: forward kinematics of the moved configurations only
-        distance, size_error = _split_errors(_evaluate_fk(forward_kinematics, moved, targets.shape[1]), targets[k])
-        child_err[r, k] = distance + size_weight * size_error
+        child_err[r, k] = _tracking_errors(_evaluate_fk(forward_kinematics, moved, targets.shape[1]), targets[k],
+                                           size_weight)
         g_r, g_t = np.nonzero(stale[:, 1:-1])
         jump = child[g_r, g_t + 1] - child[g_r, g_t]
         child_gaps[g_r, g_t] = np.einsum("ij,ij->i", jump, jump)
