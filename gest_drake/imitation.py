@@ -36,7 +36,9 @@ import numpy as np
 
 from gest_drake.core.mhi import PAPER_DURATION
 from gest_drake.demonstrator.gestures import GESTURE_NAMES as DEMONSTRATED_GESTURES
-from gest_drake.errors import GestDrakeError, InvalidArgument
+from gest_drake.errors import InvalidArgument
+# draw_paths and write_html are part of this module's interface (the recording); they live in playback
+from gest_drake.playback import PlaybackPage, draw_paths, frame_views, loop_recording, set_view, write_html  # noqa: F401
 
 MODES = ("visuomotor", "trajectory")
 GESTURE_NAMES = {0: "unidentified", **DEMONSTRATED_GESTURES}
@@ -63,6 +65,7 @@ class ImitationResult:
     seeded_from_knowledge: bool = False
     html: str | None = None
     timings_s: dict = field(default_factory=dict)
+    page: PlaybackPage | None = None    # the recorded page's title, legend and side view (with Meshcat)
 
     def to_json(self) -> dict:
         """The ``gest-drake imitate --json`` object."""
@@ -245,11 +248,14 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
     from gest_drake.core.kinematics import forward_kinematics
 
     end_effector = forward_kinematics(chain, q)
-    written = None
+    written, page = None, None
     if meshcat is not None:
-        draw_paths(meshcat, retargeted.targets_world, end_effector)
+        from gest_drake.core.kinematics import forward_kinematics_frames
+
+        page = _record_scene(meshcat, X_WC, forward_kinematics_frames(chain, q), retargeted.targets_world, end_effector,
+                             GESTURE_NAMES.get(gesture, "unidentified"), mode, _video_name(video))
         if html is not None:
-            write_html(meshcat, html)
+            write_html(meshcat, html, page)
             written = str(html)
     return ImitationResult(
         gesture=gesture or None, gesture_name=GESTURE_NAMES.get(gesture, "unidentified"), som_node=node,
@@ -257,7 +263,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         end_effector_world=end_effector, end_effector_px=project_to_camera(end_effector, X_WC, K, width, height),
         hand_targets_world=retargeted.targets_world, observation=observation,
         grnn_joint_angles=records["grnn_joint_angles"], ssga=ssga_result, seeded_from_knowledge=seeded,
-        html=written, timings_s=timings)
+        html=written, timings_s=timings, page=page)
 
 
 def _observe_and_classify(built, record: bool, progress: bool):
@@ -276,6 +282,7 @@ def _observe_and_classify(built, record: bool, progress: bool):
                             final={"gesture": lambda context: gesture.Eval(context)})
     if record and visualizer is not None:
         visualizer.StopRecording()
+        loop_recording(visualizer)
         visualizer.PublishRecording()
     return records, records["gesture"]
 
@@ -359,20 +366,38 @@ def new_meshcat():
     return meshcat
 
 
-def draw_paths(meshcat, hand_targets_world: np.ndarray, end_effector_world: np.ndarray) -> None:
-    """Draws the retargeted observed hand path (green) and the end effector's path (blue)."""
-    from pydrake.geometry import Rgba
+def _video_name(video) -> str:
+    """How the page names what was imitated: a file's name, a take's id, a source's name."""
+    if isinstance(video, (str, os.PathLike)):
+        return Path(video).name
+    take_id = getattr(video, "take_id", None)
+    if take_id is not None:
+        return f"take {take_id}"
+    name = video.get_name() if hasattr(video, "get_name") else ""
+    return Path(name).name if name else "video"
 
-    meshcat.SetLine("observed_hand_path", np.asarray(hand_targets_world, float).T, 3.0, Rgba(0.1, 0.7, 0.25, 1.0))
-    meshcat.SetLine("end_effector_path", np.asarray(end_effector_world, float).T, 3.0, Rgba(0.1, 0.4, 1.0, 1.0))
 
+def _record_scene(meshcat, X_WC, arm_points: np.ndarray, hand_targets_world: np.ndarray, end_effector_world: np.ndarray,
+                  gesture_name: str, mode: str, video_name: str) -> PlaybackPage:
+    """Frames Meshcat's camera where the demonstrator's camera stood, draws both paths and the camera's
+    line of sight (a point from there, a line from the side); returns the page's annotations."""
+    from gest_drake.playback import END_EFFECTOR_RGB, LINE_OF_SIGHT_RGB, OBSERVED_HAND_RGB
 
-def write_html(meshcat, path: os.PathLike | str) -> None:
-    """Writes Meshcat's scene and recorded animation as one self-contained HTML file, atomically."""
-    from gest_drake.store import atomic_path
-
-    text = meshcat.StaticHtml()
-    if "<html" not in text[:2000].lower():
-        raise GestDrakeError("Meshcat returned no HTML page")
-    with atomic_path(path) as temporary:
-        temporary.write_text(text, encoding="utf-8")
+    # the framing holds the whole arm (every joint origin over the motion) and both paths
+    points = np.vstack([np.reshape(arm_points, (-1, 3)), hand_targets_world, end_effector_world])
+    person, side, towards = frame_views(X_WC, points)
+    set_view(meshcat, person)
+    eye = np.asarray(X_WC.translation(), float)
+    towards_eye = (eye - person.target) / np.linalg.norm(eye - person.target)
+    reach = 0.6 * float(np.linalg.norm(points - person.target, axis=1).max())
+    draw_paths(meshcat, hand_targets_world, end_effector_world,
+               line_of_sight=(person.target - reach * towards_eye, person.target + reach * towards_eye))
+    shown = gesture_name.replace("_", "/")
+    towards_text = "towards the camera \u2192" if towards == "right" else "\u2190 towards the camera"
+    return PlaybackPage(
+        title=f"{shown}, {mode} mode: {video_name}",
+        details=("seen from the demonstrator's camera; the recording loops",),
+        legend=(("end effector path (the robot's hand)", END_EFFECTOR_RGB),
+                ("observed hand path (the person's, retargeted)", OBSERVED_HAND_RGB),
+                ("the camera's line of sight (side view)", LINE_OF_SIGHT_RGB)),
+        side_view=side, side_caption=f"side view: {towards_text}")

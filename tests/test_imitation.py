@@ -94,37 +94,67 @@ def test_videos_shorter_than_the_motion_history_are_refused(small_model, rotatin
     assert "must name an .html file" in capsys.readouterr().err
 
 
-def _pixels(html, tmp_path, name) -> tuple[int, int]:
-    """Renders the HTML page in headless Chromium; counts pixels of the arm's orange links and of the
-    observed hand path's green line."""
+def _chromium(page, tmp_path, name, *, screenshot: bool):
+    """Loads the page in headless Chromium with software WebGL (SwiftShader) and a virtual-time budget
+    long enough for Meshcat to replay its scene; returns the screenshot (H x W x 3, 0-255) or the DOM."""
+    shot = tmp_path / f"{name}.png"
+    output = [f"--screenshot={shot}"] if screenshot else ["--dump-dom"]
+    done = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--use-angle=swiftshader",
+                           "--enable-unsafe-swiftshader", "--disable-background-networking",
+                           "--disable-component-update", "--disable-sync", "--no-first-run",
+                           f"--user-data-dir={tmp_path / ('profile-' + name)}", "--window-size=1000,700",
+                           "--virtual-time-budget=15000", *output, page.as_uri()],
+                          check=True, timeout=180, capture_output=True, text=not screenshot)
+    if not screenshot:
+        return done.stdout
     import matplotlib.image
 
-    shot = tmp_path / f"{name}.png"
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                    "--no-first-run", f"--user-data-dir={tmp_path / ('profile-' + name)}", "--window-size=800,600",
-                    "--virtual-time-budget=8000", f"--screenshot={shot}", html.as_uri()],
-                   check=True, timeout=120, capture_output=True)
-    image = matplotlib.image.imread(shot)[..., :3] * 255
+    return matplotlib.image.imread(shot)[..., :3] * 255
+
+
+def _colours(image) -> dict[str, int]:
+    """Pixels of the arm's orange links, the end effector path's blue and the observed path's green."""
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
-    orange = int(((r > 170) & (g > 50) & (g < 150) & (b < 80)).sum())
-    green = int(((g > 120) & (r < 90) & (b < 120) & (g > r + 50)).sum())
-    return orange, green
+    return dict(orange=int(((r > 170) & (g > 50) & (g < 150) & (b < 80)).sum()),
+                blue=int(((b > 150) & (b > r + 80) & (b > g + 50)).sum()),
+                green=int(((g > 110) & (g > r + 50) & (g > b + 40)).sum()))
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed (apt-get install chromium)")
-def test_recorded_html_shows_the_arm_in_chromium(small_model, rotating_video, tmp_path):
+def test_recorded_html_shows_the_arm_and_both_paths_in_chromium(small_model, rotating_video, tmp_path):
+    import base64
+    import re
+
     from gest_drake.imitation import new_meshcat, write_html
 
     html = tmp_path / "imitation.html"
     meshcat = new_meshcat()
     result = imitate(rotating_video, small_model, html=html, meshcat=meshcat)
     assert result.html == str(html) and html.stat().st_size > 100_000
-    drawn, path = _pixels(html, tmp_path, "arm")
-    # The same scene without the arm: the count must drop to (nearly) nothing, so the test can fail.
-    meshcat.Delete("/drake/imitator")
+    text = html.read_text(encoding="utf-8")
+    # The tab's title names the gesture, the mode and the video
+    title = re.search(r"<title>(.*?)</title>", text).group(1)
+    assert result.gesture_name.replace("_", "/") in title and "visuomotor" in title and rotating_video.name in title
+    # The recording loops: three.js LoopRepeat (2201) with 2^31 - 1 repetitions, in the msgpack of the
+    # page's set_animation command
+    blobs = b"".join(base64.b64decode(s) for s in re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", text))
+    assert b"\xabrepetitions\xce\x7f\xff\xff\xff" in blobs and b"\xa8loopMode\xcd\x08\x99" in blobs
+    # The page's own script made the side viewer (a WebGL canvas in its pane) and shows the heading
+    dom = _chromium(html, tmp_path, "dom", screenshot=False)
+    side = dom[dom.index('id="gest-drake-side-pane"'):]
+    assert "<canvas" in side[:2000]
+    assert re.search(r"<h1>[^<]*visuomotor mode", dom)
+    shown = _colours(image := _chromium(html, tmp_path, "page", screenshot=True))
+    height, width = image.shape[:2]
+    side_view = _colours(image[int(height * 0.62):, int(width * 0.68):])
+    # The same page without the arm and the paths: the counts must drop (the legend's swatches stay),
+    # so the test can fail.
+    for path in ("/drake/imitator", "/drake/end_effector_path", "/drake/observed_hand_path"):
+        meshcat.Delete(path)
     bare = tmp_path / "bare.html"
-    write_html(meshcat, bare)
-    bare_drawn, bare_path = _pixels(bare, tmp_path, "bare")
-    assert drawn > 100 and bare_drawn < drawn / 20
-    assert path > 20 and bare_path > 20  # the observed hand path (green) is drawn beside the arm
+    write_html(meshcat, bare, result.page)
+    bare_image = _chromium(bare, tmp_path, "bare", screenshot=True)
+    bare_shown, bare_side = _colours(bare_image), _colours(bare_image[int(height * 0.62):, int(width * 0.68):])
+    assert shown["orange"] > 2000 and bare_shown["orange"] < shown["orange"] / 20  # the arm, framed
+    assert shown["blue"] > bare_shown["blue"] + 300 and shown["green"] > bare_shown["green"] + 300  # both paths
+    assert side_view["orange"] > 100 and bare_side["orange"] < side_view["orange"] / 20  # the side view's arm
