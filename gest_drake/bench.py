@@ -259,8 +259,8 @@ def bench_imitation() -> list[BenchRow]:
                                  seconds_of_video / wall, "x"))
             if meshcat is not None:
                 meshcat.Delete()
-        wall = _best_of(lambda: [imitate(v, model) for v in videos], 2)
-        rows.append(BenchRow("imitation", "gest-drake imitate end to end (decode, build, run, retarget), real-time "
+        wall = _best_of(lambda: [imitate(v, model, mode="visuomotor") for v in videos], 2)
+        rows.append(BenchRow("imitation", "gest-drake imitate --mode visuomotor end to end (decode, build, run, retarget), real-time "
                              "factor", seconds_of_video / wall, "x"))
     return rows
 

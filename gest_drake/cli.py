@@ -262,16 +262,24 @@ def _add_imitate(subparsers) -> None:
     parser = subparsers.add_parser(
         "imitate", help="watch a video, recognise the gesture and make the arm imitate it",
         description="Runs the imitation diagram on VIDEO: perception -> GRNN -> the imitator arm, with the "
-                    "SNN + SOM classifier beside it. Mode 'visuomotor' (seed 000): the arm takes the GRNN's "
-                    "joint angles frame by frame. Mode 'trajectory' (seed 001): SSGA-2 plans the arm's "
-                    "trajectory for the retargeted hand path, seeded from the knowledge database of the "
-                    "model (MODEL_DIR/knowledge.sqlite, improved trial after trial), from Drake inverse "
-                    "kinematics and from the GRNN. --html records the arm's motion beside the observed hand "
-                    "path as one self-contained HTML file (Meshcat).",
+                    "SNN + SOM classifier beside it. Mode 'trajectory' (Kubota et al., the default: it works "
+                    "best): SSGA-2 plans the arm's trajectory for the retargeted hand path, seeded from the "
+                    "knowledge database of the model (MODEL_DIR/knowledge.sqlite, improved trial after trial), "
+                    "from Drake inverse kinematics and from the GRNN. Mode 'visuomotor' (Nope et al.): the arm "
+                    "takes the GRNN's joint angles frame by frame. Prints the imitation's Table 1 indicator "
+                    "for the recognised gesture and, with --observer, the automated observer's verdict. "
+                    "--html records the arm's motion beside the observed hand path as one self-contained "
+                    "HTML file (Meshcat): titled, with a legend, seen from the demonstrator's camera, looping, "
+                    "with a side view.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("video", metavar="VIDEO", help="a colour video file")
     parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
-    parser.add_argument("--mode", choices=["visuomotor", "trajectory"], default="visuomotor", help="imitation mode")
+    parser.add_argument("--mode", choices=["trajectory", "visuomotor"], default="trajectory",
+                        help="imitation mode; trajectory works best: the automated observer recognises 91-100%% "
+                             "of its imitations per gesture, 4-87%% for visuomotor (README, Table 3)")
+    parser.add_argument("--observer", action="store_true",
+                        help="also run the automated observer: render the imitation with the demonstrator's "
+                             "nominal camera, observe it and classify it (a few seconds more)")
     parser.add_argument("--html", metavar="FILE.html", help="write the Meshcat recording here")
     parser.add_argument("--meshcat", action="store_true",
                         help="show the arm live in Meshcat (prints its URL; waits for Enter before exiting)")
@@ -299,7 +307,7 @@ def _run_imitate(args: argparse.Namespace) -> int:
         knowledge = KnowledgeBase(model.knowledge_path)
     try:
         result = imitate(args.video, model, mode=args.mode, html=args.html, meshcat=meshcat, knowledge=knowledge,
-                         seed=args.seed, progress=not args.json)
+                         seed=args.seed, progress=not args.json, observer=args.observer)
     finally:
         if knowledge is not None:
             knowledge.close()
@@ -309,6 +317,10 @@ def _run_imitate(args: argparse.Namespace) -> int:
         print(f"{args.video}: {result.frames} frames, gesture {result.gesture_name}"
               f"{'' if result.gesture is None else f' ({result.gesture})'}, SOM node {result.som_node}, "
               f"mode {result.mode}" + (f"; wrote {result.html}" if result.html else ""))
+        from gest_drake.imitation import score_lines
+
+        for line in score_lines(result.gesture_name, result.indicator, result.observer_gesture):
+            print(f"  {line}")
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is serving the arm; press Enter to exit. ")
     return 0

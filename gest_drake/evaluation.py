@@ -41,9 +41,6 @@ from gest_drake.parallel import ProcessPool
 PRESETS = ("default", "paper")
 MODES = ("visuomotor", "trajectory")
 GESTURES = tuple(GESTURE_NAMES)
-# Radius (m) of the sphere whose apparent area stands for the robot's "hand size" over time (the
-# closer/away indicator needs a size; its R^2 does not depend on the radius).
-END_EFFECTOR_RADIUS_M = 0.05
 
 
 # ------------------------------------------------------------------------------------------- workers
@@ -95,18 +92,12 @@ def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, b
 
 
 def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, seed: int) -> list[int]:
-    """The automated observer: the imitation rendered by the take's camera, observed, classified by
-    each model. The perception is the people's (the defaults) without the face prior: the robot has no
-    face (HandConfig.face_prior)."""
-    from gest_drake.core.hand import HandConfig
-    from gest_drake.demonstrator.robot_scene import render_imitation
+    """The automated observer (gest_drake.scoring.observe_imitation) in a worker: the take's camera and
+    room from its JSON, the models from their folders."""
     from gest_drake.demonstrator.take import TakeSpec
-    from gest_drake.observe import observe_frames
+    from gest_drake.scoring import observe_imitation
 
-    spec = TakeSpec.from_json(spec_json)
-    rendered = render_imitation(spec, trajectory)
-    observation = observe_frames(rendered.frames, spec.fps, seed=seed, hand_config=HandConfig(face_prior=False))
-    return [int(_model(folder).classify(observation).gesture) for folder in model_folders]
+    return observe_imitation(TakeSpec.from_json(spec_json), trajectory, [_model(f) for f in model_folders], seed)
 
 
 # ------------------------------------------------------------------------------------------- helpers
@@ -119,25 +110,15 @@ def _camera(spec):
 
 def _end_effector_view(spec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(T x 2 image-frame path, T apparent areas in px) of the end effector seen by the take's camera."""
-    from gest_drake.core.kinematics import forward_kinematics
-    from gest_drake.imitation import project_to_camera
+    from gest_drake.scoring import end_effector_view
 
-    X_WC, K = _camera(spec)
-    world = forward_kinematics(_chain(), q)
-    path = project_to_camera(world, X_WC, K, spec.width, spec.height)
-    X_CW = X_WC.inverse()
-    depth = (world @ X_CW.rotation().matrix().T + X_CW.translation())[:, 2]
-    area = np.pi * (K[0, 0] * END_EFFECTOR_RADIUS_M / np.maximum(depth, 1e-3)) ** 2
-    return path, area
+    return end_effector_view(_chain(), q, _camera(spec), spec.width, spec.height)
 
 
 def _score(gesture: int, path: np.ndarray, size: np.ndarray, fps: float) -> float:
-    from gest_drake.core.metrics import indicator
+    from gest_drake.scoring import indicator_score
 
-    try:
-        return float(indicator(gesture, path, size, np.arange(len(path)) / fps))
-    except InvalidArgument:
-        return 0.0
+    return indicator_score(gesture, path, size, fps)
 
 
 # ------------------------------------------------------------------------------------------- main

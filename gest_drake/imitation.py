@@ -39,6 +39,7 @@ from gest_drake.demonstrator.gestures import GESTURE_NAMES as DEMONSTRATED_GESTU
 from gest_drake.errors import InvalidArgument
 # draw_paths and write_html are part of this module's interface (the recording); they live in playback
 from gest_drake.playback import PlaybackPage, draw_paths, frame_views, loop_recording, set_view, write_html  # noqa: F401
+from gest_drake.scoring import imitation_indicator, observe_imitation, project_to_camera  # noqa: F401
 
 MODES = ("visuomotor", "trajectory")
 GESTURE_NAMES = {0: "unidentified", **DEMONSTRATED_GESTURES}
@@ -66,6 +67,8 @@ class ImitationResult:
     html: str | None = None
     timings_s: dict = field(default_factory=dict)
     page: PlaybackPage | None = None    # the recorded page's title, legend and side view (with Meshcat)
+    indicator: float | None = None      # Table 1's indicator of the recognised gesture (None: unidentified)
+    observer_gesture: int | None = None  # the automated observer's verdict (0: unidentified; None: not run)
 
     def to_json(self) -> dict:
         """The ``gest-drake imitate --json`` object."""
@@ -74,6 +77,11 @@ class ImitationResult:
                    joint_trajectory=self.joint_trajectory.tolist(), end_effector_px=self.end_effector_px.tolist(),
                    hand_found_fraction=float(np.mean(self.observation["found"])), html=self.html,
                    timings_s=self.timings_s)
+        out["indicator"] = None if self.indicator is None else dict(gesture_name=self.gesture_name,
+                                                                     value=self.indicator)
+        out["observer"] = None if self.observer_gesture is None else dict(
+            gesture=self.observer_gesture or None, gesture_name=GESTURE_NAMES.get(self.observer_gesture, "unidentified"),
+            agrees=bool(self.gesture) and self.observer_gesture == self.gesture)
         if self.ssga is not None:
             out["ssga2"] = dict(best_cost=self.ssga.best_cost, f_p=self.ssga.f_p, f_d=self.ssga.f_d,
                                 evaluations=int(self.ssga.n_evaluations), seeded_from_knowledge=self.seeded_from_knowledge)
@@ -146,15 +154,6 @@ def mitt_view(chain, X_WC, K: np.ndarray, semi_axes: np.ndarray | None = None):
     return view
 
 
-def project_to_camera(points_world: np.ndarray, X_WC, K: np.ndarray, width: int, height: int) -> np.ndarray:
-    """World points (T x 3) -> image frame (T x 2, px) of the camera X_WC, K."""
-    from gest_drake.core.camera import project
-
-    X_CW = X_WC.inverse()
-    p_c = points_world @ X_CW.rotation().matrix().T + X_CW.translation()
-    return project(p_c, K, width, height)
-
-
 def _resample(trajectory: np.ndarray, frames: int) -> np.ndarray:
     """A stored trajectory of another length, stretched in time to ``frames`` configurations."""
     trajectory = np.asarray(trajectory, dtype=float)
@@ -178,21 +177,26 @@ def _make_source(video):
     raise InvalidArgument("video", f"must be a video file, a VideoSource or a TakeSpec, not {type(video).__name__}")
 
 
-def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | None = None, meshcat=None,
-            knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None) -> ImitationResult:
+def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | None = None, meshcat=None,
+            knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None,
+            observer: bool = False) -> ImitationResult:
     """Imitates one video with a trained model.
 
     Args:
         video: a video file, a gest_drake.systems.video_source.VideoSource, or a TakeSpec (the simulated
             demonstrator as the camera).
         model: a gest_drake.model.GestureModel.
-        mode: "visuomotor" or "trajectory" (module doc).
+        mode: "trajectory" (the default: the automated observer recognises 91-100% of its imitations in the
+            README's evaluation, against 4-87% for visuomotor) or "visuomotor" (module doc).
         html: write the Meshcat recording as one self-contained HTML file here (atomically).
         meshcat: a pydrake Meshcat to draw in (live); one is made (localhost) when ``html`` is given.
         knowledge: a gest_drake.knowledge.KnowledgeBase (trajectory mode: seeds SSGA-2, keeps the best).
         seed: seed of the tracker and of SSGA-2.
         progress: progress bars on stderr.
         ssga_config: gest_drake.core.ssga.SSGA2Config (default: the paper's settings).
+        observer: also run the automated observer (gest_drake.scoring.observe_imitation): the imitation
+            rendered by the take's camera (a TakeSpec's, or the nominal demonstrator camera and room at the
+            video's size and rate), observed and classified by ``model``.
 
     Returns:
         An :class:`ImitationResult`.
@@ -248,12 +252,22 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
     from gest_drake.core.kinematics import forward_kinematics
 
     end_effector = forward_kinematics(chain, q)
+    # The imitation's own scores: Table 1's indicator of the recognised gesture on the end effector as
+    # the demonstrator's camera sees it, and (optionally) the automated observer's verdict
+    indicator = imitation_indicator(gesture, chain, q, (X_WC, K), width, height, first.fps) if gesture else None
+    observer_gesture = None
+    if observer:
+        started = time.perf_counter()
+        shown_to = spec if spec is not None else nominal_take_spec(width, height, first.fps)
+        observer_gesture = observe_imitation(shown_to, q, [model], seed)[0]
+        timings["observer"] = time.perf_counter() - started
     written, page = None, None
     if meshcat is not None:
         from gest_drake.core.kinematics import forward_kinematics_frames
 
         page = _record_scene(meshcat, X_WC, forward_kinematics_frames(chain, q), retargeted.targets_world, end_effector,
-                             GESTURE_NAMES.get(gesture, "unidentified"), mode, _video_name(video))
+                             GESTURE_NAMES.get(gesture, "unidentified"), mode, _video_name(video),
+                             score_lines(GESTURE_NAMES.get(gesture, "unidentified"), indicator, observer_gesture))
         if html is not None:
             write_html(meshcat, html, page)
             written = str(html)
@@ -263,7 +277,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         end_effector_world=end_effector, end_effector_px=project_to_camera(end_effector, X_WC, K, width, height),
         hand_targets_world=retargeted.targets_world, observation=observation,
         grnn_joint_angles=records["grnn_joint_angles"], ssga=ssga_result, seeded_from_knowledge=seeded,
-        html=written, timings_s=timings, page=page)
+        html=written, timings_s=timings, page=page, indicator=indicator, observer_gesture=observer_gesture)
 
 
 def _observe_and_classify(built, record: bool, progress: bool):
@@ -377,8 +391,19 @@ def _video_name(video) -> str:
     return Path(name).name if name else "video"
 
 
+def score_lines(gesture_name: str, indicator: float | None, observer_gesture: int | None) -> tuple[str, ...]:
+    """The imitation's scores in words (``imitate``'s output and the recorded page)."""
+    shown = gesture_name.replace("_", "/")
+    lines = [f"Table 1 indicator ({shown}): {indicator:.1f} of 100" if indicator is not None
+             else "Table 1 indicator: none (the gesture was not recognised)"]
+    if observer_gesture is not None:
+        seen = GESTURE_NAMES.get(observer_gesture, "unidentified").replace("_", "/")
+        lines.append(f"automated observer: sees {seen}" + (" (agrees)" if seen == shown and observer_gesture else ""))
+    return tuple(lines)
+
+
 def _record_scene(meshcat, X_WC, arm_points: np.ndarray, hand_targets_world: np.ndarray, end_effector_world: np.ndarray,
-                  gesture_name: str, mode: str, video_name: str) -> PlaybackPage:
+                  gesture_name: str, mode: str, video_name: str, scores: tuple[str, ...] = ()) -> PlaybackPage:
     """Frames Meshcat's camera where the demonstrator's camera stood, draws both paths and the camera's
     line of sight (a point from there, a line from the side); returns the page's annotations."""
     from gest_drake.playback import END_EFFECTOR_RGB, LINE_OF_SIGHT_RGB, OBSERVED_HAND_RGB
@@ -396,7 +421,7 @@ def _record_scene(meshcat, X_WC, arm_points: np.ndarray, hand_targets_world: np.
     towards_text = "towards the camera \u2192" if towards == "right" else "\u2190 towards the camera"
     return PlaybackPage(
         title=f"{shown}, {mode} mode: {video_name}",
-        details=("seen from the demonstrator's camera; the recording loops",),
+        details=(*scores, "seen from the demonstrator's camera; the recording loops"),
         legend=(("end effector path (the robot's hand)", END_EFFECTOR_RGB),
                 ("observed hand path (the person's, retargeted)", OBSERVED_HAND_RGB),
                 ("the camera's line of sight (side view)", LINE_OF_SIGHT_RGB)),

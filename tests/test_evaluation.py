@@ -62,7 +62,7 @@ def test_evaluation_imitates_like_the_diagram(small_dataset, small_model):
 
     video = dataset_takes(small_dataset, "validation").video_paths()[0]
     observation = observe_video(video)
-    result = imitate(video, small_model)
+    result = imitate(video, small_model, mode="visuomotor")
     chain = load_arm_chain()
     direct = small_model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
     np.testing.assert_allclose(result.joint_trajectory, direct, rtol=0, atol=1e-12)

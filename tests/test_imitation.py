@@ -27,10 +27,12 @@ def rotating_video(small_dataset):
 
 
 def test_imitate_json_has_the_documented_fields(small_model, rotating_video, capsys):
-    assert main(["imitate", str(rotating_video), "--model", str(small_model.folder), "--json"]) == 0
+    assert main(["imitate", str(rotating_video), "--model", str(small_model.folder), "--json", "--mode",
+                 "visuomotor"]) == 0
     out = json.loads(capsys.readouterr().out)
     T = len(read_video(rotating_video))
     assert out["mode"] == "visuomotor" and out["frames"] == T
+    assert out["observer"] is None  # not asked for
     assert out["gesture"] in (None, 1, 2, 3, 4)
     assert out["gesture_name"] in ("greeting", "fanning", "rotating", "closer_away", "unidentified")
     assert isinstance(out["som_node"], int)
@@ -38,11 +40,43 @@ def test_imitate_json_has_the_documented_fields(small_model, rotating_video, cap
     assert q.shape == (T, 6) and px.shape == (T, 2) and np.all(np.isfinite(q)) and np.all(np.isfinite(px))
 
 
+def test_imitate_scores_its_imitation_trajectory_by_default(small_model, rotating_video, capsys):
+    """The default mode is trajectory; the JSON and the text carry Table 1's indicator of the recognised
+    gesture (computed here again from the end effector's projected path and its depth) and, with
+    --observer, the automated observer's verdict."""
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.core.metrics import indicator
+    from gest_drake.imitation import demonstrator_camera
+    from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
+
+    args = ["imitate", str(rotating_video), "--model", str(small_model.folder), "--no-knowledge", "--observer"]
+    assert main(args + ["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["mode"] == "trajectory"
+    if out["gesture"] is None:
+        assert out["indicator"] is None
+    else:
+        X_WC, K = demonstrator_camera(160, 120)
+        world = forward_kinematics(load_arm_chain(default_robot_base()), np.array(out["joint_trajectory"]))
+        depth = (world - X_WC.translation()) @ X_WC.rotation().matrix()[:, 2]
+        size = np.pi * (K[0, 0] * 0.05 / depth) ** 2
+        times = np.arange(out["frames"]) / 30.0
+        expected = indicator(out["gesture"], np.array(out["end_effector_px"]), size, times)
+        assert out["indicator"]["gesture_name"] == out["gesture_name"]
+        assert out["indicator"]["value"] == pytest.approx(expected, abs=1e-9)
+    observer = out["observer"]
+    assert observer["gesture"] in (None, 1, 2, 3, 4)
+    assert observer["agrees"] == (out["gesture"] is not None and observer["gesture"] == out["gesture"])
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "mode trajectory" in text and "Table 1 indicator" in text and "automated observer: sees" in text
+
+
 def test_visuomotor_mode_plays_the_grnn_and_the_end_effector_is_projected(small_model, rotating_video):
     from gest_drake.core.kinematics import forward_kinematics
     from gest_drake.robot.kinematics import load_arm_chain
 
-    result = imitate(rotating_video, small_model)
+    result = imitate(rotating_video, small_model, mode="visuomotor")
     # The arm shows exactly the GRNN's (limit-clipped) joint angles of the same frame.
     np.testing.assert_array_equal(result.joint_trajectory, result.grnn_joint_angles)
     chain = load_arm_chain()
@@ -129,7 +163,7 @@ def test_recorded_html_shows_the_arm_and_both_paths_in_chromium(small_model, rot
 
     html = tmp_path / "imitation.html"
     meshcat = new_meshcat()
-    result = imitate(rotating_video, small_model, html=html, meshcat=meshcat)
+    result = imitate(rotating_video, small_model, mode="visuomotor", html=html, meshcat=meshcat)
     assert result.html == str(html) and html.stat().st_size > 100_000
     text = html.read_text(encoding="utf-8")
     # The tab's title names the gesture, the mode and the video
