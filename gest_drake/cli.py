@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
+import sqlite3
 import sys
 from pathlib import Path
 from typing import Callable, Sequence
@@ -22,6 +24,13 @@ from gest_drake.errors import GestDrakeError, InvalidArgument
 PROG = "gest-drake"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a reader that stopped early (| head)
+
+# Bounds of the numeric options (README, "Commands"), checked while parsing: before any side effect.
+SEED_MAX = 2**32 - 1
+JOBS_MAX = 64
+SSGA_BUDGET_MAX = 1_000_000
+FRAME_MAX = 10_000_000
 
 DESCRIPTION = """\
 Robot imitation of human arm gestures from monocular video, as a Drake systems diagram.
@@ -48,7 +57,62 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line (main prints them), like every other user mistake."""
 
     def error(self, message: str):
+        # "argument --seed: -1: must be ..." -> "--seed -1: must be ..."
+        message = re.sub(r"^argument (\S+?)(/\S+)?: ", r"\1 ", message)
         raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Shows a default only where it says something: not on required options, flags, None defaults,
+    list defaults, or help texts that give their default already."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if ("%(default)" in text or "default:" in text or action.required or default is None
+                or isinstance(default, (bool, list)) or default is argparse.SUPPRESS):
+            return text
+        if action.option_strings or action.nargs in (argparse.OPTIONAL, argparse.ZERO_OR_MORE):
+            return f"{text} (default: %(default)s)"
+        return text
+
+
+def _whole(minimum: int, maximum: int) -> Callable[[str], int]:
+    """An argparse type: a whole number from ``minimum`` to ``maximum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"{text}: must be a whole number from {minimum} to {maximum}")
+        return value
+
+    return parse
+
+
+def _number(minimum: float, maximum: float) -> Callable[[str], float]:
+    """An argparse type: a finite number from ``minimum`` to ``maximum``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = None
+        if value is None or not minimum <= value <= maximum:  # NaN fails both comparisons
+            raise argparse.ArgumentTypeError(f"{text}: must be a number from {minimum:g} to {maximum:g}")
+        return value
+
+    return parse
+
+
+def _add_seed(parser, what: str) -> None:
+    parser.add_argument("--seed", type=_whole(0, SEED_MAX), default=0, metavar="N", help=what)
+
+
+def _add_jobs(parser, what: str, default: int | None = 1) -> None:
+    parser.add_argument("--jobs", type=_whole(1, JOBS_MAX), default=default, metavar="N", help=what)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -64,19 +128,22 @@ def _add_dataset(subparsers) -> None:
                     "motion) into OUT_DIR: manifest.json, videos/<id>.avi and truth/<id>.npz (joint angles, "
                     "hand position, size and mask per frame). Every file is written atomically; running "
                     "the same command again skips complete takes, so an interrupted run resumes.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("out_dir", metavar="OUT_DIR", help="dataset folder (created if missing)")
-    parser.add_argument("--per-gesture", type=int, metavar="N", default=dataset.PAPER_PER_GESTURE,
-                        help="takes of each of the four gestures")
-    parser.add_argument("--train-per-gesture", type=int, metavar="N", default=dataset.PAPER_TRAIN_PER_GESTURE,
+    parser.add_argument("--per-gesture", type=_whole(1, dataset.MAX_TAKES), metavar="N",
+                        default=dataset.PAPER_PER_GESTURE, help="takes of each of the four gestures")
+    parser.add_argument("--train-per-gesture", type=_whole(0, dataset.MAX_TAKES), metavar="N",
+                        default=dataset.PAPER_TRAIN_PER_GESTURE,
                         help="how many of them are for training (the rest validate)")
-    parser.add_argument("--random", type=int, metavar="N", default=0, help="extra validation takes of random motion")
-    parser.add_argument("--seed", type=int, metavar="N", default=0,
-                        help="dataset seed: the same seed, the same dataset")
-    parser.add_argument("--size", default="160x120", metavar="WxH", help="video size WIDTHxHEIGHT in pixels")
-    parser.add_argument("--fps", type=float, metavar="HZ", default=30.0, help="frame rate")
-    parser.add_argument("--jobs", type=int, metavar="N", default=1,
-                        help="takes rendered in parallel (does not change the result)")
+    parser.add_argument("--random", type=_whole(0, dataset.MAX_TAKES), metavar="N", default=0,
+                        help="extra validation takes of random motion")
+    _add_seed(parser, "dataset seed: the same seed, the same dataset")
+    (min_w, min_h), (max_w, max_h) = dataset.MIN_SIZE, dataset.MAX_SIZE
+    parser.add_argument("--size", default="160x120", metavar="WxH",
+                        help=f"video size WIDTHxHEIGHT in pixels, from {min_w}x{min_h} to {max_w}x{max_h}")
+    parser.add_argument("--fps", type=_number(*dataset.FPS_RANGE), metavar="HZ", default=30.0,
+                        help=f"frame rate, {dataset.FPS_RANGE[0]:g} to {dataset.FPS_RANGE[1]:g}")
+    _add_jobs(parser, "takes rendered in parallel (does not change the result)")
     parser.add_argument("--glove", action="store_true", help="the demonstrator wears a blue glove")
     parser.add_argument("--quiet", action="store_true",
                         help="print nothing but errors (no progress bar, no summary)")
@@ -110,12 +177,11 @@ def _add_bench(subparsers) -> None:
                     "imitation (GRNN prediction per frame, the imitation diagram's real-time factor) and dataset (writing the "
                     "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores). "
                     "Figures go to the README's benchmark table.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("suites", nargs="*", metavar="SUITE",
                         default=["render", "perception", "planning", "imitation", "dataset"],
-                        help="which suites to run: render, perception, planning, imitation, dataset")
-    parser.add_argument("--jobs", type=int, metavar="N", default=None,
-                        help="parallel jobs for the dataset suite (default: all cores)")
+                        help="which suites to run: render, perception, planning, imitation, dataset (default: all)")
+    _add_jobs(parser, "parallel jobs for the dataset suite (default: all cores)", default=None)
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
     parser.set_defaults(run=_run_bench, parser=parser)
 
@@ -128,8 +194,6 @@ def _run_bench(args: argparse.Namespace) -> int:
     unknown = [suite for suite in args.suites if suite not in bench.SUITES]
     if unknown:
         raise InvalidArgument("suites", f"has no suite {unknown[0]!r} (choose from {', '.join(bench.SUITES)})")
-    if args.jobs is not None and args.jobs < 1:
-        raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
     rows = []
     for suite in args.suites:
         rows += bench.SUITES[suite](jobs=args.jobs)
@@ -148,12 +212,14 @@ def _add_observe(subparsers) -> None:
                     "motion_history on VIDEO and records per frame: found, centroid (image frame: x right, "
                     "y up, origin at the image centre, px), area (px), theta [v0, vx, vy, u0, ux, uy] "
                     "(px/frame) and the 36-bin MHI histogram (Eq. 4).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("video", metavar="VIDEO", help="a colour video file (any format OpenCV reads)")
     parser.add_argument("--out", metavar="FILE.npz", help="write the per-frame arrays here (atomically)")
     parser.add_argument("--mst", action="store_true", help="also record the MST population (T x 3 x 12 x N)")
-    parser.add_argument("--json", action="store_true", help="print the per-frame results as JSON")
-    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the SSGA-1 tracker")
+    parser.add_argument("--json", action="store_true",
+                        help="print the results as JSON Lines: one object per frame (frame, time_s, found, "
+                             "centroid, area, theta, histogram, direction)")
+    _add_seed(parser, "seed of the SSGA-1 tracker")
     parser.set_defaults(run=_run_observe, parser=parser)
 
 
@@ -161,20 +227,38 @@ def _run_observe(args: argparse.Namespace) -> int:
     import json
 
     from gest_drake.diagrams import build_perception_diagram, run_perception
-    from gest_drake.store import save_npz_atomic
+    from gest_drake.store import check_input_file, check_output_file, save_npz_atomic
     from gest_drake.systems.video_source import VideoSource
 
+    check_input_file(args.video, "video", "video file")
+    if args.out:
+        check_output_file(args.out, "out")
     perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
     result = run_perception(perception, keep_mst=args.mst, progress=not args.json)
     if args.out:
         save_npz_atomic(args.out, **result)
     if args.json:
-        print(json.dumps({key: np.asarray(value).tolist() for key, value in result.items()}))
+        for line in json_lines(result):
+            print(line)
     else:
         found = result["found"]
         print(f"{args.video}: {len(found)} frames, hand found on {found.mean():.0%}"
               + (f"; wrote {args.out}" if args.out else ""))
     return 0
+
+
+def json_lines(observation: dict):
+    """The per-frame arrays of an observation (gest_drake.diagrams.run_perception) as JSON Lines: one
+    object per frame, ``frame`` and ``time_s`` first."""
+    import json
+
+    count = len(observation["found"])
+    fps = float(observation["fps"])
+    per_frame = {key: np.asarray(value) for key, value in observation.items()
+                 if key not in ("fps", "image_size") and np.ndim(value) >= 1 and len(value) == count}
+    for k in range(count):
+        yield json.dumps({"frame": k, "time_s": round(k / fps, 6), **{key: value[k].tolist()
+                                                                      for key, value in per_frame.items()}})
 
 
 # --------------------------------------------------------------------------------------------------
@@ -189,10 +273,13 @@ def _add_demo(subparsers) -> None:
                     "modes with the automated observer (report.md beside the papers' tables), and records one "
                     "trajectory-mode imitation per gesture to a self-contained HTML file. A few minutes on "
                     "two cores; running it again reuses the dataset.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("--out", default="gest-drake-demo", metavar="DIR", help="folder for everything")
-    parser.add_argument("--jobs", type=int, default=None, metavar="N", help="worker processes (default: all cores)")
-    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of everything")
+    _add_jobs(parser, "worker processes (default: all cores)", default=None)
+    _add_seed(parser, "seed of everything")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the model (its knowledge database included), report and recordings of an "
+                             "earlier demo in DIR (its dataset is reused)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     parser.set_defaults(run=_run_demo, parser=parser)
 
@@ -200,9 +287,7 @@ def _add_demo(subparsers) -> None:
 def _run_demo(args: argparse.Namespace) -> int:
     from gest_drake.demo import run_demo
 
-    if args.jobs is not None and args.jobs < 1:
-        raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
-    demo = run_demo(args.out, jobs=args.jobs, seed=args.seed, progress=not args.quiet,
+    demo = run_demo(args.out, jobs=args.jobs, seed=args.seed, progress=not args.quiet, force=args.force,
                     log=(lambda *a: None) if args.quiet else (lambda text: print(text, file=sys.stderr)))
     print(f"gest-drake demo finished in {demo.seconds:.0f} s")
     print(summary_lines(demo.results, demo.report.parent))
@@ -228,13 +313,15 @@ def _add_train(subparsers) -> None:
                     "and velocity to the GRNN with sigma by grouped cross-validation, one more GRNN per "
                     "gesture that maps a frame once the classifier has recognised that gesture, and motion "
                     "and path descriptors to the SOM).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("dataset", metavar="DATASET", help="a dataset folder (gest-drake dataset)")
-    parser.add_argument("--out", required=True, metavar="MODEL_DIR", help="model folder to write")
+    parser.add_argument("--out", required=True, metavar="MODEL_DIR",
+                        help="model folder to write: new, empty, or a model to replace with --force")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the model in MODEL_DIR, its knowledge database included")
     parser.add_argument("--preset", choices=["paper", "default"], default="default", help="feature preset")
-    parser.add_argument("--jobs", type=int, default=1, metavar="N",
-                        help="videos observed in parallel (does not change the result)")
-    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the trackers and the SOM")
+    _add_jobs(parser, "videos observed in parallel (does not change the result)")
+    _add_seed(parser, "seed of the trackers and the SOM")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
     parser.set_defaults(run=_run_train, parser=parser)
 
@@ -242,10 +329,8 @@ def _add_train(subparsers) -> None:
 def _run_train(args: argparse.Namespace) -> int:
     from gest_drake.training import train_model
 
-    if args.jobs < 1:
-        raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
     model, _ = train_model(args.dataset, args.out, preset=args.preset, jobs=args.jobs, seed=args.seed,
-                           progress=not args.quiet)
+                           progress=not args.quiet, force=args.force)
     if not args.quiet:
         info = model.info
         print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes, {info['frames']} frames, "
@@ -268,7 +353,7 @@ def _add_imitate(subparsers) -> None:
                     "model (MODEL_DIR/knowledge.sqlite, improved trial after trial), from Drake inverse "
                     "kinematics and from the GRNN. --html records the arm's motion beside the observed hand "
                     "path as one self-contained HTML file (Meshcat).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("video", metavar="VIDEO", help="a colour video file")
     parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
     parser.add_argument("--mode", choices=["visuomotor", "trajectory"], default="visuomotor", help="imitation mode")
@@ -278,7 +363,7 @@ def _add_imitate(subparsers) -> None:
     parser.add_argument("--no-knowledge", action="store_true",
                         help="trajectory mode: neither read nor update the knowledge database")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the tracker and of SSGA-2")
+    _add_seed(parser, "seed of the tracker and of SSGA-2")
     parser.set_defaults(run=_run_imitate, parser=parser)
 
 
@@ -288,7 +373,11 @@ def _run_imitate(args: argparse.Namespace) -> int:
     from gest_drake.imitation import imitate, new_meshcat
     from gest_drake.knowledge import KnowledgeBase
     from gest_drake.model import GestureModel
+    from gest_drake.store import check_input_file, check_output_file
 
+    check_input_file(args.video, "video", "video file")
+    if args.html:
+        check_output_file(args.html, "html", (".html", ".htm"))
     model = GestureModel.load(args.model)
     meshcat = None
     if args.meshcat:
@@ -329,14 +418,16 @@ def _add_evaluate(subparsers) -> None:
                     "GRNN joint errors, recognition of the demonstrations (random motion should be "
                     "unidentified) and SSGA-2 statistics. Writes REPORT_DIR/report.md, results.json and PNG "
                     "plots, atomically. --jobs N gives the same results.json as --jobs 1.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("dataset", metavar="DATASET", help="a dataset folder (gest-drake dataset)")
     parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
-    parser.add_argument("--out", required=True, metavar="REPORT_DIR", help="report folder to write")
+    parser.add_argument("--out", required=True, metavar="REPORT_DIR",
+                        help="report folder to write: new, empty, or a report to replace with --force")
+    parser.add_argument("--force", action="store_true", help="replace the report in REPORT_DIR")
     parser.add_argument("--real", metavar="DIR", help="also classify the labelled real clips in DIR (labels.csv)")
-    parser.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (same results)")
-    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of trackers, SOM and SSGA-2")
-    parser.add_argument("--ssga-budget", type=int, default=None, metavar="N",
+    _add_jobs(parser, "worker processes (same results)")
+    _add_seed(parser, "seed of trackers, SOM and SSGA-2")
+    parser.add_argument("--ssga-budget", type=_whole(1, SSGA_BUDGET_MAX), default=None, metavar="N",
                         help="SSGA-2 evaluations per configuration (default: the paper's 1000)")
     parser.add_argument("--no-observer", action="store_true", help="skip the automated observer (no rendering)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
@@ -347,7 +438,8 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     from gest_drake.evaluation import evaluate
 
     results = evaluate(args.dataset, args.model, args.out, real=args.real, jobs=args.jobs, seed=args.seed,
-                       progress=not args.quiet, ssga_budget=args.ssga_budget, observer=not args.no_observer)
+                       progress=not args.quiet, ssga_budget=args.ssga_budget, observer=not args.no_observer,
+                       force=args.force)
     if not args.quiet:
         print(summary_lines(results, args.out))
     return 0
@@ -388,26 +480,26 @@ def _add_figure(subparsers) -> None:
                     "Figure 1 for that frame: 3 rings (slow to fast speeds, inside out) x 12 angles "
                     "(0 degrees on the right, counterclockwise) of neuron response maps, the frame with "
                     "the hand outline in the centre.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=_HelpFormatter)
     parser.add_argument("kind", choices=["neurons"], help="which figure")
     parser.add_argument("video", metavar="VIDEO", help="a colour video file")
-    parser.add_argument("--frame", type=int, required=True, metavar="N", help="frame index (0 = first)")
+    parser.add_argument("--frame", type=_whole(0, FRAME_MAX), required=True, metavar="N",
+                        help="frame index (0 = first)")
     parser.add_argument("--out", required=True, metavar="FILE.png", help="PNG file to write (atomically)")
     parser.add_argument("--population", choices=POPULATIONS, default="mst",
                         help="MST pattern neurons (the paper's figure) or V1/MT direction neurons")
-    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the SSGA-1 tracker")
+    _add_seed(parser, "seed of the SSGA-1 tracker")
     parser.set_defaults(run=_run_figure, parser=parser)
 
 
 def _run_figure(args: argparse.Namespace) -> int:
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
+    from gest_drake.store import check_input_file, check_output_file
     from gest_drake.systems.video_source import VideoSource
 
-    if Path(args.out).suffix.lower() != ".png":
-        raise InvalidArgument("out", f"must name a .png file, not {args.out!r}")
-    if not Path(args.out).resolve().parent.is_dir():
-        raise InvalidArgument("out", f"names a folder that does not exist: {Path(args.out).parent}")
+    check_input_file(args.video, "video", "video file")
+    check_output_file(args.out, "out", (".png",))
     perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
     seen = observe_frame(perception, args.frame)
     fields = perception.neurons.fields
@@ -474,10 +566,39 @@ def main(argv: Sequence[str] | None = None) -> int:
         if debug:
             raise
         return _fail(f"{_spelling(args.parser, error.argument)} {error.problem}")
-    except (GestDrakeError, ValueError, FileNotFoundError) as error:
+    except (GestDrakeError, ValueError) as error:
         if debug:
             raise
         return _fail(str(error))
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+    except OSError as error:  # a failure of the operating system on a user's file: one line, its path and cause
+        if debug:
+            raise
+        return _fail(os_error_line(error))
+    except sqlite3.Error as error:  # the knowledge database (trajectory mode), e.g. a full disk
+        if debug:
+            raise
+        return _fail(f"the knowledge database of {getattr(args, 'model', 'the model')} failed: {error}")
+
+
+def os_error_line(error: OSError) -> str:
+    """ "PATH: cause" for an operating-system failure (the cause alone when it names no file)."""
+    from gest_drake.store import os_error_reason
+
+    names = [name for name in (error.filename, error.filename2) if name is not None]
+    reason = os_error_reason(error)
+    return f"{' -> '.join(str(name) for name in names)}: {reason}" if names else reason
+
+
+def _silence_stdout() -> None:
+    # The reader of our stdout is gone: drop what is still buffered instead of failing again at exit.
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

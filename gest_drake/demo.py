@@ -35,8 +35,12 @@ class DemoResult:
 
 
 def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = None, seed: int = 0,
-             progress: bool = True, log=print) -> DemoResult:
-    """Runs the demo into ``out_dir`` (see the module doc) and returns where everything is."""
+             progress: bool = True, log=print, force: bool = False) -> DemoResult:
+    """Runs the demo into ``out_dir`` (see the module doc) and returns where everything is.
+
+    ``out_dir`` must be absent, empty or a demo folder; replacing an earlier demo's model (knowledge
+    database included), report and recordings needs ``force`` (its dataset is reused).
+    """
     from gest_drake.demonstrator.dataset import write_dataset
     from gest_drake.evaluation import evaluate
     from gest_drake.imitation import GESTURE_NAMES, imitate, new_meshcat
@@ -46,9 +50,12 @@ def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = 
     jobs = jobs or os.cpu_count() or 1
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InvalidArgument("out", f"{out} exists and is not a folder")
+    from gest_drake.store import prepare_output_folder
+
+    out = prepare_output_folder(out_dir, "demo", force)
+    for name, kind in (("model", "model"), ("report", "report")):  # their contents too, before any work
+        if (out / name).exists():
+            prepare_output_folder(out / name, kind, force=True)
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     dataset, model_dir, report, html_dir = out / "dataset", out / "model", out / "report", out / "html"
@@ -56,9 +63,9 @@ def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = 
     write_dataset(dataset, per_gesture=DEMO_PER_GESTURE, train_per_gesture=DEMO_TRAIN_PER_GESTURE,
                   random=DEMO_RANDOM, seed=seed, jobs=jobs, progress=progress)
     log(f"[2/4] training the default preset into {model_dir}")
-    model, _ = train_model(dataset, model_dir, preset="default", jobs=jobs, seed=seed, progress=progress)
+    model, _ = train_model(dataset, model_dir, preset="default", jobs=jobs, seed=seed, progress=progress, force=True)
     log(f"[3/4] evaluating both presets and both modes into {report}")
-    results = evaluate(dataset, model_dir, report, jobs=jobs, seed=seed, progress=progress)
+    results = evaluate(dataset, model_dir, report, jobs=jobs, seed=seed, progress=progress, force=True)
     log(f"[4/4] imitating one take of each gesture, recorded to {html_dir}")
     html_dir.mkdir(exist_ok=True)
     validation = dataset_takes(dataset, "validation")

@@ -108,9 +108,9 @@ def record_frames(diagram, fps: float, count: int, readers: dict, progress: bool
     values = {name: [] for name in readers}
     frames = range(count)
     if progress:
-        from tqdm import tqdm
+        from gest_drake.progress import progress_bar
 
-        frames = tqdm(frames, desc=desc, unit="frame")
+        frames = progress_bar(frames, desc=desc, unit="frame")
     for k in frames:
         simulator.AdvanceTo(frame_read_time(k, fps))
         for name, read in readers.items():

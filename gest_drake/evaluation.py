@@ -144,7 +144,7 @@ def _score(gesture: int, path: np.ndarray, size: np.ndarray, fps: float) -> floa
 
 def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
              real: os.PathLike | str | None = None, jobs: int = 1, seed: int = 0, progress: bool = True,
-             ssga_budget: int | None = None, observer: bool = True) -> dict:
+             ssga_budget: int | None = None, observer: bool = True, force: bool = False) -> dict:
     """Evaluates a model on a dataset's validation takes and writes the report folder (atomically).
 
     Args:
@@ -159,6 +159,8 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         progress: progress bars on stderr.
         ssga_budget: SSGA-2 evaluations per configuration (default: the paper's 1000 T).
         observer: run the automated observer (rendering every imitation).
+        force: replace a report folder at ``out_dir``; a folder holding anything else is refused
+            whatever ``force`` (gest_drake.store.prepare_output_folder).
 
     Returns:
         The results (also in results.json).
@@ -168,18 +170,15 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.model import GestureModel
     from gest_drake.observe import observe_videos
-    from gest_drake.store import atomic_directory, load_npz
-    from gest_drake.training import dataset_takes, train_model
+    from gest_drake.store import atomic_directory, load_npz, prepare_output_folder
+    from gest_drake.training import check_take_lengths, dataset_takes, train_model
 
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
     if ssga_budget is not None and (not isinstance(ssga_budget, int) or ssga_budget < 1):
         raise InvalidArgument("ssga_budget", f"must be a positive integer, not {ssga_budget!r}")
     out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InvalidArgument("out", f"{out_dir} exists and is not a folder")
-    if not out_dir.resolve().parent.is_dir():
-        raise InvalidArgument("out", f"names a folder inside one that does not exist: {out_dir.parent}")
+    prepare_output_folder(out_dir, "report", force)
     started_all = time.perf_counter()
     given = GestureModel.load(model_dir)
     validation = dataset_takes(dataset, "validation", gestures_only=False)
@@ -187,7 +186,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
     pool = ProcessPool(jobs)
     timings = {}
     try:
-        with atomic_directory(out_dir) as report:
+        with atomic_directory(out_dir, kind="report") as report:
             models_dir = report / "models"
             models_dir.mkdir()
             # -- models of both presets
@@ -208,6 +207,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
             entries = validation.entries
             labels = np.array(validation.labels)
             truths = [load_npz(dataset / entry["truth"]) for entry in entries]
+            check_take_lengths(validation, observations, [truth["joint_angles"] for truth in truths])
             specs = [TakeSpec.from_json(entry["demonstrator"]) for entry in entries]
             targets = [_retarget(o, spec) for o, spec in zip(observations, specs)]
             timings["jobs"] = jobs

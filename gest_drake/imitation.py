@@ -202,11 +202,10 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         raise InvalidArgument("mode", f"must be one of {', '.join(MODES)}, not {mode!r}")
     source, spec = _make_source(video)
     if html is not None:
+        from gest_drake.store import check_output_file
+
         html = Path(html)
-        if html.suffix.lower() not in (".html", ".htm"):
-            raise InvalidArgument("html", f"must name an .html file, not {str(html)!r}")
-        if not html.resolve().parent.is_dir():
-            raise InvalidArgument("html", f"names a folder that does not exist: {html.parent}")
+        check_output_file(html, "html", (".html", ".htm"))
         if meshcat is None:
             meshcat = new_meshcat()
     timings = {}
@@ -325,9 +324,9 @@ def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, g
         view = functools.partial(forward_kinematics, chain)
     bar = None
     if progress:
-        from tqdm import tqdm
+        from gest_drake.progress import progress_bar
 
-        bar = tqdm(total=1, desc="SSGA-2", unit="eval", leave=False)
+        bar = progress_bar(total=1, desc="SSGA-2", unit="eval", leave=False)
 
     def report(done, total, best):
         if bar is not None:  # update() redraws at most every mininterval; SSGA-2 reports every step

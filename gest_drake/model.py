@@ -238,7 +238,7 @@ class GestureModel:
     def save(self, folder: os.PathLike | str) -> Path:
         """Writes the model folder atomically (replacing an older model there as a whole)."""
         folder = Path(folder)
-        with atomic_directory(folder) as temp:
+        with atomic_directory(folder, kind="model") as temp:
             save_npz_atomic(temp / "grnn.npz", **grnn_arrays(self.grnn))
             save_npz_atomic(temp / "snn.npz", weights=self.recogniser.snn.weights_)
             save_npz_atomic(temp / "som.npz", **som_arrays(self.recogniser.som))

@@ -2,21 +2,60 @@
 
 Workers are started with "spawn" (pydrake and the rendering back ends are not fork-safe once threads
 run) and ignore Ctrl-C, which the parent handles: it drops the work not started and lets the running
-items finish, each of which writes atomically.
+items finish, each of which writes atomically. Workers die with their parent, however it ends (SIGKILL
+included): on Linux the kernel kills them (PR_SET_PDEATHSIG), elsewhere a watchdog thread in each worker
+exits it within half a second of seeing its parent gone.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import ctypes
 import multiprocessing
+import os
 import signal
 import sys
+import threading
+import time
 from typing import Callable, Sequence
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+PARENT_POLL_S = 0.5
 
 
 def ignore_interrupts() -> None:
-    """Worker initialiser: Ctrl-C reaches the whole process group; only the parent should act on it."""
+    """Ctrl-C reaches the whole process group; only the parent should act on it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Makes this process exit when ``parent_pid`` (its parent) ends, even by SIGKILL.
+
+    Linux: the kernel sends SIGKILL when the parent dies (prctl PR_SET_PDEATHSIG, through ctypes). Every
+    system: a daemon thread polls the parent pid (a process whose parent dies is re-parented) and exits
+    at once; it also covers a parent that died before this ran.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass  # the watchdog below still works
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL_S)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="gest-drake-parent-watch", daemon=True).start()
+
+
+def _init_worker(parent_pid: int) -> None:
+    ignore_interrupts()
+    die_with_parent(parent_pid)
 
 
 class ProcessPool:
@@ -31,15 +70,16 @@ class ProcessPool:
         if jobs > 1:
             context = multiprocessing.get_context("spawn")
             self._executor = concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context,
-                                                                    initializer=ignore_interrupts)
+                                                                    initializer=_init_worker,
+                                                                    initargs=(os.getpid(),))
 
     def map(self, function: Callable, argument_lists: Sequence[tuple], progress: bool = False, desc: str = "",
             unit: str = "it") -> list:
         """``[function(*arguments) for arguments in argument_lists]``, in parallel, with a progress bar on
         stderr; the first exception of a worker is raised here."""
-        from tqdm import tqdm
+        from gest_drake.progress import progress_bar
 
-        bar = tqdm(total=len(argument_lists), desc=desc, unit=unit, disable=not progress, file=sys.stderr)
+        bar = progress_bar(total=len(argument_lists), desc=desc, unit=unit, disable=not progress)
         try:
             if self._executor is None:
                 out = []

@@ -39,6 +39,21 @@ class DatasetTakes:
         return [load_npz(self.dataset / entry["truth"])["joint_angles"] for entry in self.entries]
 
 
+def check_take_lengths(takes: DatasetTakes, observations: list[dict], joint_angles: list[np.ndarray]) -> None:
+    """Refuses a take whose video and truth disagree on its number of frames (a truncated or replaced
+    video), naming the take and both files.
+
+    Raises:
+        GestDrakeError: for the first such take.
+    """
+    for entry, observation, q in zip(takes.entries, observations, joint_angles):
+        frames = len(observation["found"])
+        if frames != len(q):
+            raise GestDrakeError(f"take {entry['id']} of {takes.dataset}: its video {entry['video']} has {frames} "
+                                 f"frames, its truth {entry['truth']} {len(q)} (truncated?); delete both files of "
+                                 "the take and run the same `gest-drake dataset` command again")
+
+
 def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = True) -> DatasetTakes:
     """The complete takes of ``split`` ("train" or "validation") of a dataset folder.
 
@@ -61,7 +76,8 @@ def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = 
 
 
 def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: str = "default",
-                jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None):
+                jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None,
+                force: bool = False):
     """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
 
     Args:
@@ -72,6 +88,8 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         seed: seed of the trackers and the SOM.
         progress: progress bars on stderr.
         observations: the training takes' observations, when the caller has them already.
+        force: replace a model folder at ``out_dir`` (its knowledge database included); a folder
+            holding anything else is refused whatever ``force`` (gest_drake.store.prepare_output_folder).
 
     Returns:
         (model, observations of the training takes).
@@ -82,11 +100,9 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
 
     check_preset(preset)
     if out_dir is not None:
-        out = Path(out_dir)
-        if out.exists() and not out.is_dir():
-            raise InvalidArgument("out", f"{out} exists and is not a folder")
-        if not out.resolve().parent.is_dir():
-            raise InvalidArgument("out", f"names a folder inside one that does not exist: {out.parent}")
+        from gest_drake.store import prepare_output_folder
+
+        prepare_output_folder(out_dir, "model", force)
     takes = dataset_takes(dataset, "train")
     started = time.perf_counter()
     if observations is None:
@@ -96,7 +112,9 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
     info = dict(dataset=str(Path(dataset).resolve()), train_takes=takes.ids, seed=int(seed),
                 observe_s=round(observed_s, 2))
     started = time.perf_counter()
-    model = GestureModel.fit(observations, takes.joint_angles(), takes.labels, preset=preset, seed=seed, info=info)
+    joint_angles = takes.joint_angles()
+    check_take_lengths(takes, observations, joint_angles)
+    model = GestureModel.fit(observations, joint_angles, takes.labels, preset=preset, seed=seed, info=info)
     model.info["fit_s"] = round(time.perf_counter() - started, 2)
     if out_dir is not None:
         model.save(out_dir)

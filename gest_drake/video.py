@@ -36,7 +36,8 @@ def write_video(path: os.PathLike | str, frames: np.ndarray, fps: float, codec: 
         raise ValueError(f"frames must be a non-empty T x H x W x 3 uint8 array, not {frames.shape} {frames.dtype}")
     height, width = frames.shape[1:3]
     fourcc = cv2.VideoWriter_fourcc(*codec)
-    with atomic_path(path) as temp:
+    # OpenCV's writer reports no error on a full disk: reopen the file and count its frames.
+    with atomic_path(path, verify=lambda temp: _check_frame_count(temp, len(frames))) as temp:
         # OpenCV's own Motion-JPEG writer honours the quality setting (FFmpeg's ignores it) and is
         # always built in; other codecs go to whatever backend supports them.
         backends = [cv2.CAP_OPENCV_MJPEG, cv2.CAP_ANY] if codec == "MJPG" else [cv2.CAP_ANY]
@@ -54,6 +55,19 @@ def write_video(path: os.PathLike | str, frames: np.ndarray, fps: float, codec: 
                 writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
         finally:
             writer.release()
+
+
+def _check_frame_count(path: Path, expected: int) -> None:
+    """Raises ValueError unless the video at ``path`` holds ``expected`` frames (grabbed, not decoded)."""
+    capture = cv2.VideoCapture(str(path))
+    count = 0
+    try:
+        while capture.isOpened() and capture.grab():
+            count += 1
+    finally:
+        capture.release()
+    if count != expected:
+        raise ValueError(f"{count} of its {expected} frames read back")
 
 
 def read_video(path: os.PathLike | str) -> np.ndarray:

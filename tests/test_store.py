@@ -73,15 +73,26 @@ def test_atomic_directory_replaces_a_folder_whole_or_not_at_all(tmp_path):
     from gest_drake.store import atomic_directory
 
     final = tmp_path / "model"
-    with atomic_directory(final) as temp:
-        (temp / "a.txt").write_text("one")
-    assert (final / "a.txt").read_text() == "one"
+    manifest = '{"format": "gest-drake-model"}'
+    with atomic_directory(final, kind="model") as temp:
+        (temp / "manifest.json").write_text(manifest)
+        (temp / "a.npz").write_text("one")
+    assert (final / "a.npz").read_text() == "one"
     with pytest.raises(RuntimeError):
-        with atomic_directory(final) as temp:
-            (temp / "a.txt").write_text("two")
+        with atomic_directory(final, kind="model") as temp:
+            (temp / "a.npz").write_text("two")
             raise RuntimeError("crash in the middle")
-    assert (final / "a.txt").read_text() == "one" and sorted(p.name for p in tmp_path.iterdir()) == ["model"]
-    with atomic_directory(final) as temp:
-        (temp / "b.txt").write_text("three")
-    assert sorted(p.name for p in final.iterdir()) == ["b.txt"]
+    assert (final / "a.npz").read_text() == "one" and sorted(p.name for p in tmp_path.iterdir()) == ["model"]
+    with atomic_directory(final, kind="model") as temp:
+        (temp / "manifest.json").write_text(manifest)
+        (temp / "b.npz").write_text("three")
+    assert sorted(p.name for p in final.iterdir()) == ["b.npz", "manifest.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model"]
+    # Neither a folder of another kind nor one holding a stranger's file is ever replaced.
+    (final / "thesis.txt").write_text("mine")
+    for kind in ("model", "report", None):
+        with pytest.raises(GestDrakeError, match="thesis.txt"):
+            with atomic_directory(final, kind=kind) as temp:
+                (temp / "manifest.json").write_text(manifest)
+    assert (final / "thesis.txt").read_text() == "mine"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["model"]

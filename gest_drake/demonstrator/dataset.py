@@ -28,7 +28,8 @@ from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
 from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
 from gest_drake.errors import GestDrakeError, InvalidArgument
 from gest_drake.parallel import map_in_processes
-from gest_drake.store import is_temp_path, load_npz, read_json_object, save_npz_atomic, write_json_atomic
+from gest_drake.store import (load_npz, prepare_output_folder, read_json_object, remove_stale_temps, save_npz_atomic,
+                              write_json_atomic)
 from gest_drake.video import DEFAULT_CODEC, read_video, write_video
 
 FORMAT = "gest-drake-dataset"
@@ -40,6 +41,18 @@ TRUTH_DIR = "truth"
 VIDEO_EXTENSION = ".avi"
 PAPER_PER_GESTURE = 35  # seed 000, section 2: 35 videos per gesture ...
 PAPER_TRAIN_PER_GESTURE = 12  # ... of which 12 for training and 23 for validation
+
+# Bounds of the settings (README, "Dataset format"), checked before anything is written. Below 64x48 the
+# receptive-field grid and the tracker have too few pixels; below 10 fps a take is shorter than the
+# motion history's five-frame memory; above them rendering memory and time grow without new insight.
+MAX_TAKES = 1000  # per gesture, and of random motion
+MIN_SIZE = (64, 48)
+MAX_SIZE = (1920, 1080)
+FPS_RANGE = (10.0, 120.0)
+# Bytes held per pixel of a take's frame while it renders and is written: RGB frames, the renderer's
+# RGBA and label images, the hand masks and their compression. Measured: the peak RSS of rendering and
+# writing one 88-frame take at 320x240 grew by 184 MB, 27 bytes per pixel and frame; rounded up.
+RENDER_BYTES_PER_PIXEL = 32
 
 
 @dataclass(frozen=True)
@@ -92,12 +105,14 @@ class DatasetSummary:
 
 
 def parse_size(size) -> tuple[int, int]:
-    """Reads a video size given as ``"WIDTHxHEIGHT"`` or as a (width, height) pair of positive ints.
+    """Reads a video size given as ``"WIDTHxHEIGHT"`` or as a (width, height) pair of ints, within
+    :data:`MIN_SIZE` and :data:`MAX_SIZE`.
 
     Raises:
-        InvalidArgument: for anything else (``"0x0"``, ``"abc"``, ``(160,)``, ...).
+        InvalidArgument: for anything else (``"0x0"``, ``"abc"``, ``(160,)``, ``"8x8"``, ...).
     """
-    problem = f"must be WIDTHxHEIGHT in pixels with both positive, such as 160x120, not {size!r}"
+    allowed = f"from {MIN_SIZE[0]}x{MIN_SIZE[1]} to {MAX_SIZE[0]}x{MAX_SIZE[1]}"
+    problem = f"must be WIDTHxHEIGHT in pixels, {allowed}, such as 160x120, not {size!r}"
     if isinstance(size, str):
         parts = size.lower().split("x")
         if len(parts) != 2 or not all(part.strip().isdigit() for part in parts):
@@ -110,17 +125,54 @@ def parse_size(size) -> tuple[int, int]:
             raise InvalidArgument("size", problem) from None
         if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (width, height)):
             raise InvalidArgument("size", problem)
-    if width < 1 or height < 1:
-        raise InvalidArgument("size", problem)
+    if not (MIN_SIZE[0] <= width <= MAX_SIZE[0] and MIN_SIZE[1] <= height <= MAX_SIZE[1]):
+        raise InvalidArgument("size", f"{width}x{height} is outside the sizes allowed, {allowed}")
     return int(width), int(height)
 
 
-def _check_count(name: str, value, minimum: int) -> int:
+def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InvalidArgument(name, f"must be a whole number, not {value!r}")
     if value < minimum:
         raise InvalidArgument(name, f"must be at least {minimum}, not {value}")
+    if maximum is not None and value > maximum:
+        raise InvalidArgument(name, f"must be at most {maximum}, not {value}")
     return int(value)
+
+
+def available_memory_bytes() -> int | None:
+    """Memory available to new work (Linux: /proc/meminfo MemAvailable), or None where unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as info:
+            for line in info:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
+    """Refuses a dataset whose longest ``jobs`` takes, rendered at once, would not fit in memory.
+
+    Returns:
+        The estimated peak in bytes.
+
+    Raises:
+        InvalidArgument: naming --size (and --fps, --jobs), the estimate and what is available.
+    """
+    if not takes:
+        return 0
+    longest = sorted((spec.num_frames for spec in takes), reverse=True)[:jobs]
+    spec = takes[0]
+    needed = sum(longest) * spec.width * spec.height * RENDER_BYTES_PER_PIXEL
+    available = available_memory_bytes()
+    if available is not None and needed > 0.8 * available:
+        raise InvalidArgument("size", f"{spec.width}x{spec.height} at {spec.fps:g} fps needs about "
+                                      f"{needed / 2**30:.1f} GiB to render {len(longest)} take(s) at once "
+                                      f"(--jobs {jobs}; the longest has {longest[0]} frames), and "
+                                      f"{available / 2**30:.1f} GiB are available: lower --size, --fps or --jobs")
+    return needed
 
 
 def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
@@ -131,20 +183,21 @@ def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int =
     Raises:
         InvalidArgument: naming the first bad argument.
     """
-    per_gesture = _check_count("per_gesture", per_gesture, 1)
-    train_per_gesture = _check_count("train_per_gesture", train_per_gesture, 0)
+    per_gesture = _check_count("per_gesture", per_gesture, 1, MAX_TAKES)
+    train_per_gesture = _check_count("train_per_gesture", train_per_gesture, 0, MAX_TAKES)
     if train_per_gesture > per_gesture:
         raise InvalidArgument("train_per_gesture",
                               f"({train_per_gesture}) must not exceed the takes per gesture ({per_gesture})")
-    random = _check_count("random", random, 0)
-    seed = _check_count("seed", seed, 0)
+    random = _check_count("random", random, 0, MAX_TAKES)
+    seed = _check_count("seed", seed, 0, 2**32 - 1)
     width, height = parse_size(size)
     try:
         fps = float(fps)
     except (TypeError, ValueError):
         raise InvalidArgument("fps", f"must be a number of frames per second, not {fps!r}") from None
-    if not (math.isfinite(fps) and fps > 0):
-        raise InvalidArgument("fps", f"must be a positive number of frames per second, not {fps:g}")
+    if not (math.isfinite(fps) and FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        raise InvalidArgument("fps", f"must be from {FPS_RANGE[0]:g} to {FPS_RANGE[1]:g} frames per second, "
+                                     f"not {fps:g}")
     if not (isinstance(codec, str) and len(codec) == 4):
         raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
     return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec)
@@ -241,25 +294,6 @@ def _as_json(obj) -> dict:
     return json.loads(json.dumps(obj))
 
 
-def _check_output_folder(out_dir: Path) -> None:
-    """Fails, before anything is written, if ``out_dir`` cannot be (or become) a writable folder."""
-    if out_dir.exists():
-        if not out_dir.is_dir():
-            raise InvalidArgument("out_dir", f"{out_dir} is a file, not a folder")
-        if not os.access(out_dir, os.W_OK | os.X_OK):
-            raise InvalidArgument("out_dir", f"{out_dir} is not writable")
-        return
-    # The nearest existing ancestor decides whether the folder can be created. Root bypasses
-    # permission bits, but not an ancestor that is a file.
-    ancestor = out_dir.absolute().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise InvalidArgument("out_dir", f"{out_dir} cannot be created: {ancestor} is a file, not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InvalidArgument("out_dir", f"{out_dir} cannot be created: {ancestor} is not writable")
-
-
 def _check_existing_dataset(out_dir: Path, expected: dict) -> None:
     """Fails if ``out_dir`` already holds a different dataset (other settings or other takes)."""
     if not (out_dir / MANIFEST).exists():
@@ -278,23 +312,6 @@ def _check_existing_dataset(out_dir: Path, expected: dict) -> None:
     if existing["takes"] != expected["takes"]:
         raise GestDrakeError(f"{out_dir} holds a dataset with the same settings but different takes "
                              "(made by another version of gest-drake?); pick another folder, or delete that one")
-
-
-def _remove_stale_temp_files(out_dir: Path) -> None:
-    """Deletes temporary files left by interrupted runs whose process is gone (never a live writer's)."""
-    for folder in (out_dir / VIDEO_DIR, out_dir / TRUTH_DIR, out_dir):
-        if not folder.is_dir():
-            continue
-        for path in folder.iterdir():
-            if not is_temp_path(path):
-                continue
-            try:
-                pid = int(path.name.split(".tmp-", 1)[1].split("-", 1)[0])
-                os.kill(pid, 0)  # raises if no such process
-            except ProcessLookupError:
-                path.unlink(missing_ok=True)
-            except (ValueError, IndexError, PermissionError, OSError):
-                continue  # not ours, or a process we cannot see: leave it
 
 
 def write_take(spec_json: dict, out_dir: str, codec: str = DEFAULT_CODEC) -> str:
@@ -356,15 +373,16 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
     started = time.perf_counter()
     settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec)
     jobs = _check_count("jobs", jobs, 1)
-    out_dir = Path(out_dir)
-    _check_output_folder(out_dir)
     takes = plan_takes(settings)
+    check_render_memory(takes, jobs)
+    out_dir = prepare_output_folder(out_dir, "dataset", argument="out_dir")
     manifest = _manifest(settings, takes, complete=False)
     _check_existing_dataset(out_dir, manifest)
 
     for folder in (out_dir, out_dir / VIDEO_DIR, out_dir / TRUTH_DIR):
         folder.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temp_files(out_dir)
+    for folder in (out_dir / VIDEO_DIR, out_dir / TRUTH_DIR):  # prepare_output_folder did out_dir's own
+        remove_stale_temps(folder)
     todo = [spec for spec in takes if not is_take_complete(out_dir, spec.take_id)]
     if todo:
         # Written first, so that the takes of a run in progress (or interrupted) are discoverable.
@@ -401,7 +419,31 @@ def read_manifest(dataset_dir: os.PathLike | str) -> dict:
                              "upgrade gest-drake")
     if not isinstance(manifest.get("takes"), list) or not isinstance(manifest.get("settings"), dict):
         raise GestDrakeError(f"{path} is corrupt (no takes or settings)")
+    _check_take_paths(Path(dataset_dir), path, manifest["takes"])
     return manifest
+
+
+def _check_take_paths(dataset_dir: Path, manifest_path: Path, takes: list) -> None:
+    """Refuses a manifest whose take files leave the dataset folder: it is trusted only inside it.
+
+    Each take's ``video`` and ``truth`` must be relative paths without "..", and must stay inside the
+    folder once symlinks are followed.
+    """
+    root = Path(os.path.realpath(dataset_dir))
+    for entry in takes:
+        if not isinstance(entry, dict) or not isinstance(entry.get("id"), str):
+            raise GestDrakeError(f"{manifest_path} is corrupt (a take without an id)")
+        for field in ("video", "truth"):
+            name = entry.get(field)
+            if not isinstance(name, str) or not name:
+                raise GestDrakeError(f"{manifest_path} is corrupt (take {entry['id']} has no {field} path)")
+            relative = Path(name)
+            inside = not relative.is_absolute() and ".." not in relative.parts and "\\" not in name
+            if inside:
+                inside = Path(os.path.realpath(root / relative)).is_relative_to(root)
+            if not inside:
+                raise GestDrakeError(f"{manifest_path}: take {entry['id']}'s {field} path {name!r} leaves the "
+                                     "dataset folder; a manifest may only name files inside it")
 
 
 def load_take(dataset_dir: os.PathLike | str, take_id: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
