@@ -1,12 +1,32 @@
-"""Shared fixtures: one tiny rendered dataset per test session (rendering is the slow part)."""
+"""Shared fixtures: one tiny rendered dataset per test session (rendering is the slow part), and where
+the real clips are."""
 
 from __future__ import annotations
 
 import importlib.util
+import os
 import shutil
 from pathlib import Path
 
 import pytest
+
+# The real labelled clips (folders dynamic-gestures/, more-people/): the folder this variable names, else
+# ../shared/data/real beside the checkout. Tests that need them skip, saying where they looked.
+REAL_DATA_ENV = "GEST_DRAKE_REAL_DATA"
+
+
+def real_data_root() -> Path:
+    """The folder of the real clips: $GEST_DRAKE_REAL_DATA, or ../shared/data/real beside the checkout."""
+    configured = os.environ.get(REAL_DATA_ENV)
+    if configured:
+        return Path(configured).expanduser()
+    return Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
+
+
+def real_data_missing(relative: str) -> str:
+    """The skip reason when ``relative`` (e.g. "dynamic-gestures") is not under :func:`real_data_root`."""
+    return (f"real clips not found at {real_data_root() / relative} (set {REAL_DATA_ENV} to the folder "
+            "holding dynamic-gestures/)")
 
 # Five takes (one per gesture and one random) at a small size: a few seconds to render.
 TINY = dict(per_gesture=1, train_per_gesture=1, random=1, size=(64, 48))

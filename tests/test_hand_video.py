@@ -13,7 +13,9 @@ from gest_drake.core.camera import image_to_pixel, mask_centroid, signed_area
 from gest_drake.core.hand import HandConfig, segment_video
 from gest_drake.video import read_video, write_video
 
-REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "dynamic-gestures"
+from conftest import real_data_missing, real_data_root
+
+REAL = real_data_root() / "dynamic-gestures"  # $GEST_DRAKE_REAL_DATA, else ../shared/data/real
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +94,7 @@ def test_still_scene_loses_the_track(decoded_takes):
 
 
 @pytest.mark.skipif(not (REAL / "2m_Clear" / "clip_3.avi").is_file(),
-                    reason="real clips not present (../shared/data/real/dynamic-gestures)")
+                    reason=real_data_missing("dynamic-gestures"))
 def test_real_counterclockwise_circle():
     frames = read_video(REAL / "2m_Clear" / "clip_3.avi")
     observations = segment_video(frames)
@@ -117,7 +119,7 @@ def _inside(point, box):
 
 
 @pytest.mark.skipif(not (REAL / "2m_Clear" / "clip_4.avi").is_file(),
-                    reason="real clips not present (../shared/data/real/dynamic-gestures)")
+                    reason=real_data_missing("dynamic-gestures"))
 def test_real_shrug_never_takes_the_face():
     """2m_Clear/clip_4 (a shrug, "no gesture"): the person stands still at first, then lifts both forearms
     (frames ~15-75) and lowers them. The face box (pixel columns 128-160, rows 36-78 of the 320 x 180
@@ -134,7 +136,7 @@ def test_real_shrug_never_takes_the_face():
 
 
 @pytest.mark.skipif(not (REAL / "2m_Clear" / "clip_2.avi").is_file(),
-                    reason="real clips not present (../shared/data/real/dynamic-gestures)")
+                    reason=real_data_missing("dynamic-gestures"))
 def test_real_circle_leaves_the_hanging_arm():
     """2m_Clear/clip_2 (clockwise circle with the left arm on screen's right): the other hand hangs still
     beside the hip, in the box of pixel columns 85-115, rows 140-180 (read by eye off the frames). Once
@@ -177,7 +179,7 @@ FACE_BOXES = {
 def test_real_clip_never_takes_the_face(clip):
     path = REAL / f"{clip}.avi"
     if not path.is_file():
-        pytest.skip("real clips not present (../shared/data/real/dynamic-gestures)")
+        pytest.skip(real_data_missing("dynamic-gestures"))
     frames = read_video(path)
     path_px = _pixel_path(segment_video(frames), frames.shape[2], frames.shape[1])
     assert not [k for k, p in path_px.items() if _inside(p, FACE_BOXES[clip])]
