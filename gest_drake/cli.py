@@ -108,12 +108,14 @@ def _add_bench(subparsers) -> None:
                     "OpenCV's DIS and Farneback dense flow on the same frames), planning (SSGA-2 wall time at the "
                     "paper's settings for T = 30 and 90, batch forward kinematics against the MultibodyPlant's), "
                     "imitation (GRNN prediction per frame, the imitation diagram's real-time factor) and dataset (writing the "
-                    "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores). "
+                    "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores); on request, "
+                    "tracker-real (the hand tracker against the hand annotations of the shared real clips: "
+                    "$GEST_DRAKE_REAL_DATA or ../shared/data/real beside the checkout). "
                     "Figures go to the README's benchmark table.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("suites", nargs="*", metavar="SUITE",
                         default=["render", "perception", "planning", "imitation", "dataset"],
-                        help="which suites to run: render, perception, planning, imitation, dataset")
+                        help="which suites to run: render, perception, planning, imitation, dataset, tracker-real")
     parser.add_argument("--jobs", type=int, metavar="N", default=None,
                         help="parallel jobs for the dataset suite (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
