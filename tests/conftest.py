@@ -4,7 +4,6 @@ the real clips are."""
 from __future__ import annotations
 
 import importlib.util
-import os
 import shutil
 from pathlib import Path
 
@@ -17,10 +16,9 @@ REAL_DATA_ENV = "GEST_DRAKE_REAL_DATA"
 
 def real_data_root() -> Path:
     """The folder of the real clips: $GEST_DRAKE_REAL_DATA, or ../shared/data/real beside the checkout."""
-    configured = os.environ.get(REAL_DATA_ENV)
-    if configured:
-        return Path(configured).expanduser()
-    return Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
+    from gest_drake.realclips import real_data_dir  # the one definition, shared with `bench tracker-real`
+
+    return real_data_dir()
 
 
 def real_data_missing(relative: str) -> str:
