@@ -230,10 +230,11 @@ def _run_observe(args: argparse.Namespace) -> int:
     import json
 
     from gest_drake.diagrams import build_perception_diagram, run_perception
-    from gest_drake.store import check_input_file, check_output_file, save_npz_atomic
+    from gest_drake.store import check_output_file, save_npz_atomic
+    from gest_drake.video import check_video_file
     from gest_drake.systems.video_source import VideoSource
 
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     if args.out:
         check_output_file(args.out, "out")
     perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
@@ -275,7 +276,8 @@ def _add_demo(subparsers) -> None:
                     "of random motion), trains the default preset, evaluates both presets and both imitation "
                     "modes with the automated observer (report.md beside the papers' tables), and records one "
                     "trajectory-mode imitation per gesture to a self-contained HTML file. A few minutes on "
-                    "two cores; running it again reuses the dataset.",
+                    "two cores. Running it again on the same DIR needs --force (it replaces the model, report and "
+                    "recordings) and reuses the dataset.",
         formatter_class=_HelpFormatter)
     parser.add_argument("--out", default="gest-drake-demo", metavar="DIR", help="folder for everything")
     _add_jobs(parser, "worker processes (default: all cores)", default=None)
@@ -376,9 +378,10 @@ def _run_imitate(args: argparse.Namespace) -> int:
     from gest_drake.imitation import imitate, new_meshcat
     from gest_drake.knowledge import KnowledgeBase
     from gest_drake.model import GestureModel
-    from gest_drake.store import check_input_file, check_output_file
+    from gest_drake.store import check_output_file
+    from gest_drake.video import check_video_file
 
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     if args.html:
         check_output_file(args.html, "html", (".html", ".htm"))
     model = GestureModel.load(args.model)
@@ -498,10 +501,11 @@ def _add_figure(subparsers) -> None:
 def _run_figure(args: argparse.Namespace) -> int:
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
-    from gest_drake.store import check_input_file, check_output_file
+    from gest_drake.store import check_output_file
+    from gest_drake.video import check_video_file
     from gest_drake.systems.video_source import VideoSource
 
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     check_output_file(args.out, "out", (".png",))
     perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
     seen = observe_frame(perception, args.frame)

@@ -8,7 +8,8 @@
 4. Imitate one validation take of each gesture in trajectory mode (SSGA-2 seeded from the knowledge
    database) and record each to a self-contained HTML file (Meshcat).
 
-Everything goes under one folder; a second run reuses the dataset (the dataset command resumes).
+Everything goes under one folder; a second run into it needs ``force`` (the model, its knowledge database,
+the report and the recordings are replaced) and reuses the dataset (the dataset command resumes).
 """
 
 from __future__ import annotations

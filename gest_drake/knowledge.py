@@ -30,7 +30,7 @@ from typing import Callable
 
 import numpy as np
 
-from gest_drake.errors import InvalidArgument
+from gest_drake.errors import GestDrakeError, InvalidArgument
 
 SCHEMA_VERSION = 1
 # Marks a gest-drake knowledge database (PRAGMA application_id, a signed 32-bit integer): "GDKB" in ASCII.
@@ -171,6 +171,9 @@ class KnowledgeBase:
         self._busy_timeout = float(busy_timeout)
         try:
             self._open()
+        except sqlite3.OperationalError as error:  # read-only folder or file, full disk, ...: not the file's fault
+            self._connection.close()
+            raise GestDrakeError(f"{self.path} (the knowledge database) cannot be opened for writing: {error}") from None
         except sqlite3.DatabaseError as error:
             self._connection.close()
             raise InvalidArgument("path", f"{self.path} is not a gest-drake knowledge database ({error})") from None

@@ -23,6 +23,18 @@ _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 PARENT_POLL_S = 0.5
 
 
+def available_memory_bytes() -> int | None:
+    """Memory available to new work (Linux: /proc/meminfo MemAvailable), or None where unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as info:
+            for line in info:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
 def ignore_interrupts() -> None:
     """Ctrl-C reaches the whole process group; only the parent should act on it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)

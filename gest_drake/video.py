@@ -134,3 +134,46 @@ def check_colour_frames(frames: np.ndarray, name: str = "video") -> np.ndarray:
         raise GestDrakeError(f"{name} is greyscale (its red, green and blue channels are equal); "
                              "the hand segmenter needs colour")
     return frames
+
+
+# Largest frames a job reads (4K UHD): beyond it the perception's working set alone outgrows a laptop.
+MAX_VIDEO_SIZE = (3840, 2160)
+# How many copies of the decoded video a job holds at once (read_video collects frames, then stacks them).
+WHOLE_VIDEO_COPIES = 2
+
+
+def check_video_file(path: os.PathLike | str, argument: str | None = "video") -> tuple[int, int, int]:
+    """Checks a video given by the user before any work: a readable file, frames within
+    :data:`MAX_VIDEO_SIZE`, and its decoded frames within the memory available.
+
+    Returns:
+        (width, height, frame count as the file declares it; 0 when it declares none).
+
+    Raises:
+        InvalidArgument (with ``argument``) or GestDrakeError: one line naming ``path``.
+    """
+    from gest_drake.errors import InvalidArgument
+    from gest_drake.parallel import available_memory_bytes
+    from gest_drake.store import check_input_file
+
+    path = check_input_file(path, argument, "video file")
+
+    def refuse(problem: str) -> GestDrakeError:
+        return InvalidArgument(argument, problem) if argument else GestDrakeError(problem)
+
+    capture = cv2.VideoCapture(str(path))
+    try:
+        if not capture.isOpened():
+            raise refuse(f"{path} is not a readable video (truncated or corrupt?)")
+        width, height = int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)), int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        count = max(0, int(capture.get(cv2.CAP_PROP_FRAME_COUNT)))
+    finally:
+        capture.release()
+    if width > MAX_VIDEO_SIZE[0] or height > MAX_VIDEO_SIZE[1]:
+        raise refuse(f"{path} has {width}x{height} frames; at most {MAX_VIDEO_SIZE[0]}x{MAX_VIDEO_SIZE[1]} are read")
+    needed = WHOLE_VIDEO_COPIES * count * width * height * 3
+    available = available_memory_bytes()
+    if available is not None and needed > 0.8 * available:
+        raise refuse(f"{path} has {count} frames of {width}x{height}: reading it needs about {needed / 2**30:.1f} GiB, "
+                     f"and {available / 2**30:.1f} GiB are available; cut it shorter or scale it down")
+    return width, height, count

@@ -213,3 +213,15 @@ def test_help_shows_no_meaningless_or_duplicate_defaults(capsys, command):
     text = " ".join(capsys.readouterr().out.split())
     assert "(default: None)" not in text and "(default: False)" not in text
     assert not re.search(r"\(default: [^)]*\) \(default:", text), text  # never "(default: X) (default: Y)"
+
+
+def test_a_video_too_big_for_memory_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    from gest_drake import parallel
+
+    video = tmp_path / "long.avi"
+    write_video(video, np.full((10, 48, 64, 3), (70, 150, 90), np.uint8), 20.0)
+    monkeypatch.setattr(parallel, "available_memory_bytes", lambda: 100_000)
+    assert cli.main(["observe", str(video), "--out", str(tmp_path / "x.npz")]) == 2
+    line = _only_error_line(capsys)
+    assert "long.avi has 10 frames of 64x48" in line and "GiB are available" in line
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["long.avi"]

@@ -27,7 +27,7 @@ import numpy as np
 from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
 from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.parallel import map_in_processes
+from gest_drake.parallel import available_memory_bytes, map_in_processes
 from gest_drake.store import (load_npz, prepare_output_folder, read_json_object, remove_stale_temps, save_npz_atomic,
                               write_json_atomic)
 from gest_drake.video import DEFAULT_CODEC, read_video, write_video
@@ -138,18 +138,6 @@ def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> 
     if maximum is not None and value > maximum:
         raise InvalidArgument(name, f"must be at most {maximum}, not {value}")
     return int(value)
-
-
-def available_memory_bytes() -> int | None:
-    """Memory available to new work (Linux: /proc/meminfo MemAvailable), or None where unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as info:
-            for line in info:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
 
 
 def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
