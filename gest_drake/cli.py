@@ -27,10 +27,7 @@ EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a reader that stopped early (| head)
 
 # Bounds of the numeric options (README, "Commands"), checked while parsing: before any side effect.
-SEED_MAX = 2**32 - 1
-JOBS_MAX = 64
-SSGA_BUDGET_MAX = 1_000_000
-FRAME_MAX = 10_000_000
+from gest_drake.bounds import FRAME_MAX, JOBS_MAX, SEED_MAX, SSGA_BUDGET_MAX  # noqa: E402
 
 DESCRIPTION = """\
 Robot imitation of human arm gestures from monocular video, as a Drake systems diagram.
@@ -107,6 +104,17 @@ def _number(minimum: float, maximum: float) -> Callable[[str], float]:
     return parse
 
 
+def _size(text: str) -> str:
+    """An argparse type: WIDTHxHEIGHT within gest_drake.bounds (kept as text; the job parses it again)."""
+    from gest_drake.bounds import parse_size
+
+    try:
+        parse_size(text)
+    except InvalidArgument as error:
+        raise argparse.ArgumentTypeError(error.problem) from None
+    return text
+
+
 def _add_seed(parser, what: str) -> None:
     parser.add_argument("--seed", type=_whole(0, SEED_MAX), default=0, metavar="N", help=what)
 
@@ -120,7 +128,7 @@ def _add_jobs(parser, what: str, default: int | None = 1) -> None:
 
 
 def _add_dataset(subparsers) -> None:
-    from gest_drake.demonstrator import dataset
+    from gest_drake import bounds as dataset  # the dataset's bounds and defaults, without importing it
 
     parser = subparsers.add_parser(
         "dataset", help="render a dataset of simulated gesture videos with ground truth",
@@ -139,7 +147,7 @@ def _add_dataset(subparsers) -> None:
                         help="extra validation takes of random motion")
     _add_seed(parser, "dataset seed: the same seed, the same dataset")
     (min_w, min_h), (max_w, max_h) = dataset.MIN_SIZE, dataset.MAX_SIZE
-    parser.add_argument("--size", default="160x120", metavar="WxH",
+    parser.add_argument("--size", type=_size, default="160x120", metavar="WxH",
                         help=f"video size WIDTHxHEIGHT in pixels, from {min_w}x{min_h} to {max_w}x{max_h}")
     parser.add_argument("--fps", type=_number(*dataset.FPS_RANGE), metavar="HZ", default=30.0,
                         help=f"frame rate, {dataset.FPS_RANGE[0]:g} to {dataset.FPS_RANGE[1]:g}")

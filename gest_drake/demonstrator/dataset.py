@@ -39,20 +39,10 @@ PREVIEW = "preview.png"  # gest_drake.demonstrator.preview: a contact sheet of t
 VIDEO_DIR = "videos"
 TRUTH_DIR = "truth"
 VIDEO_EXTENSION = ".avi"
-PAPER_PER_GESTURE = 35  # seed 000, section 2: 35 videos per gesture ...
-PAPER_TRAIN_PER_GESTURE = 12  # ... of which 12 for training and 23 for validation
-
-# Bounds of the settings (README, "Dataset format"), checked before anything is written. Below 64x48 the
-# receptive-field grid and the tracker have too few pixels; below 10 fps a take is shorter than the
-# motion history's five-frame memory; above them rendering memory and time grow without new insight.
-MAX_TAKES = 1000  # per gesture, and of random motion
-MIN_SIZE = (64, 48)
-MAX_SIZE = (1920, 1080)
-FPS_RANGE = (10.0, 120.0)
-# Bytes held per pixel of a take's frame while it renders and is written: RGB frames, the renderer's
-# RGBA and label images, the hand masks and their compression. Measured: the peak RSS of rendering and
-# writing one 88-frame take at 320x240 grew by 184 MB, 27 bytes per pixel and frame; rounded up.
-RENDER_BYTES_PER_PIXEL = 32
+# The bounds of the settings live in gest_drake.bounds (light enough for the command line to check
+# them while parsing); they are re-exported here.
+from gest_drake.bounds import (FPS_RANGE, MAX_SIZE, MAX_TAKES, MIN_SIZE, PAPER_PER_GESTURE,  # noqa: E402
+                               PAPER_TRAIN_PER_GESTURE, RENDER_BYTES_PER_PIXEL, parse_size)
 
 
 @dataclass(frozen=True)
@@ -102,32 +92,6 @@ class DatasetSummary:
     skipped: int
     elapsed_s: float
     out_dir: Path
-
-
-def parse_size(size) -> tuple[int, int]:
-    """Reads a video size given as ``"WIDTHxHEIGHT"`` or as a (width, height) pair of ints, within
-    :data:`MIN_SIZE` and :data:`MAX_SIZE`.
-
-    Raises:
-        InvalidArgument: for anything else (``"0x0"``, ``"abc"``, ``(160,)``, ``"8x8"``, ...).
-    """
-    allowed = f"from {MIN_SIZE[0]}x{MIN_SIZE[1]} to {MAX_SIZE[0]}x{MAX_SIZE[1]}"
-    problem = f"must be WIDTHxHEIGHT in pixels, {allowed}, such as 160x120, not {size!r}"
-    if isinstance(size, str):
-        parts = size.lower().split("x")
-        if len(parts) != 2 or not all(part.strip().isdigit() for part in parts):
-            raise InvalidArgument("size", problem)
-        width, height = (int(part) for part in parts)
-    else:
-        try:
-            width, height = size
-        except (TypeError, ValueError):
-            raise InvalidArgument("size", problem) from None
-        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (width, height)):
-            raise InvalidArgument("size", problem)
-    if not (MIN_SIZE[0] <= width <= MAX_SIZE[0] and MIN_SIZE[1] <= height <= MAX_SIZE[1]):
-        raise InvalidArgument("size", f"{width}x{height} is outside the sizes allowed, {allowed}")
-    return int(width), int(height)
 
 
 def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> int:
