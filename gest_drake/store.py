@@ -158,7 +158,8 @@ def check_output_file(path: os.PathLike | str, argument: str | None = None,
     """
     given = Path(path)
     if suffixes and given.suffix.lower() not in suffixes:
-        raise _refuse(argument, f"must name a {' or '.join(suffixes)} file, not {str(given)!r}")
+        article = "an" if suffixes[0][1:2] in tuple("aefhilmnorsx") else "a"  # as the letter is spoken
+        raise _refuse(argument, f"must name {article} {suffixes[0]} file, not {str(given)!r}")
     target = write_target(given)
     through = "" if target == given else f" (the target of the symlink {given})"
     if target.exists():
@@ -454,6 +455,7 @@ class FolderKind:
         creates_parents: the job creates missing parent folders (else the parent must exist).
         resumable: folder -> True if it only holds what a run resumes from (an interrupted demo's
             dataset), so no ``force`` is needed.
+        whole: written whole beside and renamed into place (atomic_directory), rather than written into.
     """
 
     description: str
@@ -462,17 +464,18 @@ class FolderKind:
     replaced: str | None
     creates_parents: bool = False
     resumable: Callable[[Path], bool] = lambda folder: False
+    whole: bool = False
 
 
 FOLDER_KINDS: dict[str, FolderKind] = {
     "model": FolderKind("a gest-drake model", lambda f: _json_format(f / "manifest.json") == "gest-drake-model",
                         ("manifest.json", "*.npz", "knowledge.sqlite", "knowledge.sqlite-*"),
                         "the whole model, its knowledge database (knowledge.sqlite: the trajectories "
-                        "trajectory mode learnt) included"),
+                        "trajectory mode learnt) included", whole=True),
     "report": FolderKind("a gest-drake evaluation report", _is_report,
                          ("report.md", "results.json", "timings.json", "*.png", "models"),
                          "the whole report (report.md, results.json, the plots and the other preset's "
-                         "model in models/)"),
+                         "model in models/)", whole=True),
     "dataset": FolderKind("a gest-drake dataset",
                           lambda f: _json_format(f / "manifest.json") == "gest-drake-dataset",
                           ("manifest.json", "videos", "truth", "preview.png"), None, creates_parents=True),
@@ -552,7 +555,6 @@ def prepare_output_folder(path: os.PathLike | str, kind: str, force: bool = Fals
                 if not force and not spec.resumable(folder):
                     raise _refuse(argument, f"{given} holds {spec.description} already; --force replaces "
                                             f"{spec.replaced}")
-        remove_stale_temps(folder)
     ancestor = folder.absolute().parent
     if not spec.creates_parents and not ancestor.is_dir():
         raise _refuse(argument, f"{given} cannot be created: the folder {ancestor} "
@@ -561,8 +563,11 @@ def prepare_output_folder(path: os.PathLike | str, kind: str, force: bool = Fals
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise _refuse(argument, f"{given} cannot be created: {ancestor} is a file, not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK) and not (spec.replaced is None and folder.is_dir()):
+    # A folder written whole is renamed into place in its parent; the others are written into.
+    if (spec.whole or not folder.is_dir()) and not os.access(ancestor, os.W_OK | os.X_OK):
         raise _refuse(argument, f"{given} cannot be written: {_access_reason(ancestor)}")
+    if folder.is_dir():
+        remove_stale_temps(folder)
     remove_stale_temps(folder.absolute().parent)
     return folder
 
