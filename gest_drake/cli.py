@@ -78,6 +78,16 @@ def _add_dataset(subparsers) -> None:
     parser.add_argument("--jobs", type=int, metavar="N", default=1,
                         help="takes rendered in parallel (does not change the result)")
     parser.add_argument("--glove", action="store_true", help="the demonstrator wears a blue glove")
+    parser.add_argument("--realism", action="store_true",
+                        help="takes that look like webcam footage: full body at 1.5-4 m anywhere in the frame, short "
+                             "sleeves on part of them, a furnished room with bright windows, motion blur, exposure, "
+                             "white balance, noise and low-quality Motion-JPEG, gestures at 0.5-2 Hz")
+    parser.add_argument("--mixed-format", action="store_true",
+                        help="with --realism: each take draws its size (160x120 to 640x480) and frame rate "
+                             "(15-30 fps) instead of --size and --fps")
+    parser.add_argument("--negatives", type=int, metavar="N", default=0,
+                        help="takes of motions that are none of the gestures (clockwise circles, horizontal sweeps, "
+                             "idle, touching the face, arms crossing), gesture 'none'")
     parser.add_argument("--quiet", action="store_true",
                         help="print nothing but errors (no progress bar, no summary)")
     parser.set_defaults(run=_run_dataset, parser=parser)
@@ -88,7 +98,8 @@ def _run_dataset(args: argparse.Namespace) -> int:
 
     summary = write_dataset(args.out_dir, per_gesture=args.per_gesture, train_per_gesture=args.train_per_gesture,
                             random=args.random, seed=args.seed, size=args.size, fps=args.fps, jobs=args.jobs,
-                            glove=args.glove, progress=not args.quiet)
+                            glove=args.glove, progress=not args.quiet, realism=args.realism,
+                            mixed_format=args.mixed_format, negatives=args.negatives)
     if not args.quiet:
         print(f"dataset {summary.out_dir}: {summary.planned} takes, {summary.written} written, "
               f"{summary.skipped} skipped (complete already), {summary.elapsed_s:.1f} s")

@@ -25,7 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
-from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
+from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE
+from gest_drake.demonstrator.take import (DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_negative_take, sample_take,
+                                          take_seed)
 from gest_drake.errors import GestDrakeError, InvalidArgument
 from gest_drake.parallel import map_in_processes
 from gest_drake.store import is_temp_path, load_npz, read_json_object, save_npz_atomic, write_json_atomic
@@ -55,6 +57,11 @@ class DatasetSettings:
         fps: frame rate.
         glove: the demonstrator wears a blue glove (seed 001) instead of showing bare skin.
         codec: FourCC of the videos.
+        realism: the takes look like webcam footage (gest_drake.demonstrator.webcam).
+        mixed_format: each take draws its size (160x120 to 640x480) and frame rate (15-30 fps) in
+            place of width, height and fps (with realism only).
+        negatives: takes of motions that are none of the gestures (gest_drake.demonstrator.negatives),
+            gesture "none" (label 0), the kinds in turn; the same share of them as of the gestures trains.
     """
 
     per_gesture: int = PAPER_PER_GESTURE
@@ -66,10 +73,23 @@ class DatasetSettings:
     fps: float = DEFAULT_FPS
     glove: bool = False
     codec: str = DEFAULT_CODEC
+    realism: bool = False
+    mixed_format: bool = False
+    negatives: int = 0
 
     def to_json(self) -> dict:
-        """The settings as the manifest stores them."""
-        return asdict(self)
+        """The settings as the manifest stores them (the options added since version 1 only when set,
+        so a default dataset's manifest is what it always was)."""
+        data = asdict(self)
+        for key in ("realism", "mixed_format", "negatives"):
+            if not data[key]:
+                del data[key]
+        return data
+
+    @property
+    def negatives_train(self) -> int:
+        """How many of the negatives (the first ones) are for training."""
+        return self.negatives * self.train_per_gesture // self.per_gesture
 
 
 @dataclass(frozen=True)
@@ -125,7 +145,8 @@ def _check_count(name: str, value, minimum: int) -> int:
 
 def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
                   random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
-                  glove: bool = False, codec: str = DEFAULT_CODEC) -> DatasetSettings:
+                  glove: bool = False, codec: str = DEFAULT_CODEC, realism: bool = False,
+                  mixed_format: bool = False, negatives: int = 0) -> DatasetSettings:
     """Validates the arguments of :func:`plan_dataset` / :func:`write_dataset`.
 
     Raises:
@@ -147,28 +168,39 @@ def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int =
         raise InvalidArgument("fps", f"must be a positive number of frames per second, not {fps:g}")
     if not (isinstance(codec, str) and len(codec) == 4):
         raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
-    return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec)
+    negatives = _check_count("negatives", negatives, 0)
+    if mixed_format and not realism:
+        raise InvalidArgument("mixed_format", "needs realism (the webcam look): use both")
+    return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec,
+                           bool(realism), bool(mixed_format), negatives)
 
 
 def plan_takes(settings: DatasetSettings) -> list[TakeSpec]:
-    """The takes of a dataset with ``settings``, in manifest order (gestures 1-4, then random)."""
+    """The takes of a dataset with ``settings``, in manifest order (gestures 1-4, random, negatives)."""
     takes = []
+    look = dict(realism=settings.realism, mixed_format=settings.mixed_format)
     for gesture in GESTURE_NAMES:
         for index in range(settings.per_gesture):
             split = "train" if index < settings.train_per_gesture else "validation"
             takes.append(sample_take(f"g{gesture}_{index:03d}", gesture, split,
                                      take_seed(settings.seed, gesture, index), settings.width,
-                                     settings.height, settings.fps, settings.glove))
+                                     settings.height, settings.fps, settings.glove, **look))
     for index in range(settings.random):
         takes.append(sample_take(f"random_{index:03d}", RANDOM, "validation",
                                  take_seed(settings.seed, RANDOM, index), settings.width, settings.height,
-                                 settings.fps, settings.glove))
+                                 settings.fps, settings.glove, **look))
+    for index in range(settings.negatives):
+        split = "train" if index < settings.negatives_train else "validation"
+        takes.append(sample_negative_take(f"none_{index:03d}", NEGATIVE_KINDS[index % len(NEGATIVE_KINDS)], split,
+                                          take_seed(settings.seed, NONE, index), settings.width, settings.height,
+                                          settings.fps, settings.glove, **look))
     return takes
 
 
 def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
                  random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
-                 glove: bool = False) -> list[TakeSpec]:
+                 glove: bool = False, realism: bool = False, mixed_format: bool = False,
+                 negatives: int = 0) -> list[TakeSpec]:
     """The takes of a dataset, without rendering anything.
 
     Take ``i`` of gesture ``g`` is named ``g{g}_{i:03d}``, is for training when ``i <
@@ -183,6 +215,9 @@ def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = 
         size: (width, height) in pixels, or "WIDTHxHEIGHT".
         fps: frame rate.
         glove: blue glove instead of bare skin.
+        realism: takes that look like webcam footage (gest_drake.demonstrator.webcam).
+        mixed_format: with realism, each take draws its size and frame rate.
+        negatives: takes of motions that are none of the gestures, named ``none_{i:03d}``.
 
     Returns:
         One :class:`TakeSpec` per take.
@@ -190,7 +225,8 @@ def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = 
     Raises:
         InvalidArgument: for a bad argument.
     """
-    return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove))
+    return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove,
+                                    realism=realism, mixed_format=mixed_format, negatives=negatives))
 
 
 def _video_name(take_id: str) -> str:
@@ -333,7 +369,8 @@ def _render_all(todo: list[TakeSpec], out_dir: Path, codec: str, jobs: int, prog
 def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTURE,
                   train_per_gesture: int = PAPER_TRAIN_PER_GESTURE, random: int = 0, seed: int = 0,
                   size=DEFAULT_SIZE, fps: float = DEFAULT_FPS, jobs: int = 1, glove: bool = False,
-                  progress: bool = True, codec: str = DEFAULT_CODEC) -> DatasetSummary:
+                  progress: bool = True, codec: str = DEFAULT_CODEC, realism: bool = False,
+                  mixed_format: bool = False, negatives: int = 0) -> DatasetSummary:
     """Renders a dataset of simulated demonstrations into ``out_dir``, or completes an interrupted one.
 
     All arguments are checked before anything is written. Takes that are complete already are
@@ -341,7 +378,8 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
 
     Args:
         out_dir: the dataset folder; created if missing.
-        per_gesture, train_per_gesture, random, seed, size, fps, glove: see :func:`plan_dataset`.
+        per_gesture, train_per_gesture, random, seed, size, fps, glove, realism, mixed_format, negatives:
+            see :func:`plan_dataset`.
         jobs: worker processes rendering takes in parallel (the result does not depend on it).
         progress: show a progress bar on stderr.
         codec: FourCC of the videos.
@@ -354,7 +392,8 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
         GestDrakeError: if ``out_dir`` holds a dataset with other settings.
     """
     started = time.perf_counter()
-    settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec)
+    settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec, realism,
+                             mixed_format, negatives)
     jobs = _check_count("jobs", jobs, 1)
     out_dir = Path(out_dir)
     _check_output_folder(out_dir)

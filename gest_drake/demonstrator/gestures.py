@@ -119,6 +119,10 @@ def sample_motion(gesture, rng: np.random.Generator) -> MotionParams:
 
 def joint_trajectory(gesture, motion: MotionParams, times: np.ndarray) -> np.ndarray:
     """Joint angles (len(times) x 6, radians) of ``gesture`` performed as ``motion`` at ``times`` (s)."""
+    if gesture == "none":  # a motion that is none of the gestures (gest_drake.demonstrator.negatives)
+        from gest_drake.demonstrator.negatives import negative_trajectory
+
+        return negative_trajectory(motion, times)
     t = np.asarray(times, dtype=float)[:, None]
     if gesture == RANDOM:
         terms = motion.random_terms

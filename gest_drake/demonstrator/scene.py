@@ -33,8 +33,8 @@ from gest_drake.demonstrator.take import TakeSpec
 from gest_drake.systems.gesture_source import GestureJointSource
 from gest_drake.systems.image_noise import ImageNoise
 
-# Render labels of the label image.
-HAND_LABEL, FACE_LABEL, OTHER_SKIN_LABEL, BODY_LABEL, ROOM_LABEL = 1, 2, 3, 4, 5
+# Render labels of the label image (ARM_SKIN_LABEL: bare forearms of realistic short-sleeve takes).
+HAND_LABEL, FACE_LABEL, OTHER_SKIN_LABEL, BODY_LABEL, ROOM_LABEL, ARM_SKIN_LABEL = 1, 2, 3, 4, 5, 6
 
 
 def label_of_visual(name: str) -> int:
@@ -43,6 +43,8 @@ def label_of_visual(name: str) -> int:
         return HAND_LABEL
     if role == "skin_face":
         return FACE_LABEL
+    if role.startswith("skin_arm_"):
+        return ARM_SKIN_LABEL
     if role.startswith("skin_"):
         return OTHER_SKIN_LABEL
     if role == "wall" or role.startswith("clutter_"):
@@ -85,7 +87,35 @@ def renderer_params(spec: TakeSpec) -> RenderEngineVtkParams:
         LightParameter(type="directional", frame="camera", color=light, intensity=spec.fill_light_intensity,
                        direction=[0.0, 0.0, 1.0]),
     ]
+    if spec.realism is not None:
+        # Light bounced by the floor and the walls: it lights the ceiling and the side walls too.
+        params.lights = list(params.lights) + [
+            LightParameter(type="directional", frame="world", color=light,
+                           intensity=0.75 * spec.key_light_intensity, direction=[0.25, 0.3, 1.0]),
+            LightParameter(type="directional", frame="world", color=light,
+                           intensity=0.3 * spec.key_light_intensity, direction=[-1.0, 0.2, -0.1])]
+        params.cast_shadows = bool(spec.realism.shadows)
     return params
+
+
+def take_room_sdf(spec: TakeSpec) -> str:
+    """The room of a take: the wall and clutter of a default take, the furnished room of a realistic one."""
+    if spec.realism is not None:
+        from gest_drake.demonstrator.webcam import room_sdf
+
+        return room_sdf(spec.realism)
+    return clutter_sdf(spec.clutter, spec.background_rgb)
+
+
+def take_body_sdf(spec: TakeSpec) -> str:
+    """The person of a take (body.demonstrator_sdf; a realistic take's version of it)."""
+    sdf = demonstrator_sdf(spec.arm_scale, spec.body_scale, spec.hand_scale, spec.skin_rgb, spec.shirt_rgb,
+                           spec.hand_rgb)
+    if spec.realism is not None:
+        from gest_drake.demonstrator.webcam import realistic_body_sdf
+
+        sdf = realistic_body_sdf(sdf, spec.realism, spec.body_scale, spec.arm_scale, spec.hand_scale, spec.skin_rgb)
+    return sdf
 
 
 def _demonstrator_plant(spec: TakeSpec, scene_graph: SceneGraph | None = None) -> MultibodyPlant:
@@ -96,11 +126,9 @@ def _demonstrator_plant(spec: TakeSpec, scene_graph: SceneGraph | None = None) -
         plant.RegisterAsSourceForSceneGraph(scene_graph)
     parser = Parser(plant)
     configure_parser(parser)
-    parser.AddModelsFromString(
-        demonstrator_sdf(spec.arm_scale, spec.body_scale, spec.hand_scale, spec.skin_rgb, spec.shirt_rgb,
-                         spec.hand_rgb), "sdf")
+    parser.AddModelsFromString(take_body_sdf(spec), "sdf")
     if scene_graph is not None:
-        parser.AddModelsFromString(clutter_sdf(spec.clutter, spec.background_rgb), "sdf")
+        parser.AddModelsFromString(take_room_sdf(spec), "sdf")
     plant.Finalize()
     return plant
 
@@ -131,7 +159,14 @@ def add_take_cameras(builder: DiagramBuilder, scene_graph: SceneGraph, spec: Tak
             scene_graph.world_frame_id(), X_WC, ColorRenderCamera(core, False), DepthRenderCamera(core, DepthRange(0.06, 19.0))))
         builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
         cameras.append(sensor)
-    noise = builder.AddNamedSystem("sensor_noise", ImageNoise(spec.seed, spec.fps, spec.noise_sigma, spec.gain_jitter))
+    if spec.realism is None:
+        noise = ImageNoise(spec.seed, spec.fps, spec.noise_sigma, spec.gain_jitter)
+    else:
+        from gest_drake.systems.webcam_look import WebcamLookSystem
+
+        noise = WebcamLookSystem(spec.seed, spec.fps, spec.realism.look)
+        builder.ExportOutput(cameras[0].color_image_output_port(), "clean_color_image")
+    noise = builder.AddNamedSystem("sensor_noise", noise)
     builder.Connect(cameras[0].color_image_output_port(), noise.get_input_port())
     builder.ExportOutput(noise.get_output_port(), "color_image")
     builder.ExportOutput(cameras[0].label_image_output_port(), "label_image")
@@ -253,7 +288,12 @@ def render_take(spec: TakeSpec) -> RenderedTake:
     hand_fully_visible (T bool: not occluded and not cut by the image border).
     """
     built = build_demonstrator_diagram(spec)
-    frames, hand = render_frames(built.diagram, spec.times, spec.height, spec.width)
+    if spec.realism is None:
+        frames, hand = render_frames(built.diagram, spec.times, spec.height, spec.width)
+    else:
+        from gest_drake.demonstrator.webcam import render_realistic_frames
+
+        frames, hand = render_realistic_frames(built, spec)
     truth = kinematic_truth(spec, built)
     truth.update(hand)
     return RenderedTake(spec, frames, truth)

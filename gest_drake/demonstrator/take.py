@@ -7,7 +7,7 @@ rendered video and its ground truth: the same spec renders the same frames, bit 
 from __future__ import annotations
 
 import colorsys
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -61,6 +61,8 @@ class TakeSpec:
         background_rgb: wall colour; clutter: objects in front of the wall.
         noise_sigma: standard deviation of the additive Gaussian sensor noise, grey levels (0-255).
         gain_jitter: per-frame relative exposure flicker (standard deviation).
+        realism: None for a default take; for a realistic one (``--realism``), what it adds: body,
+            room, motion blur and the webcam pipeline (gest_drake.demonstrator.webcam.Realism).
     """
 
     take_id: str
@@ -91,6 +93,7 @@ class TakeSpec:
     clutter: tuple = ()
     noise_sigma: float = 2.0
     gain_jitter: float = 0.01
+    realism: object = None
 
     @property
     def hand_rgb(self) -> tuple:
@@ -109,24 +112,35 @@ class TakeSpec:
     def to_json(self) -> dict:
         data = asdict(self)
         data["motion"] = self.motion.to_json()
+        del data["realism"]  # a default take's JSON stays what it was before realistic takes existed
+        if self.realism is not None:
+            data["realism"] = self.realism.to_json()
         return data
 
     @classmethod
     def from_json(cls, data: dict) -> "TakeSpec":
         data = dict(data)
+        realism = data.pop("realism", None)
         data["motion"] = MotionParams.from_json(data["motion"])
         data["clutter"] = tuple(Clutter(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in c.items()})
                                 for c in data.get("clutter", ()))
         for key, value in list(data.items()):
             if isinstance(value, list):
                 data[key] = tuple(value)
+        if realism is not None:
+            from gest_drake.demonstrator.webcam import Realism
+
+            data["realism"] = Realism.from_json(realism)
         return cls(**data)
 
 
 def take_seed(dataset_seed: int, gesture, index: int) -> int:
     """The seed of take ``index`` of ``gesture`` in a dataset: independent of how many takes there are."""
-    code = 0 if gesture == RANDOM else int(gesture)
+    code = 0 if gesture == RANDOM else NONE_SEED_CODE if gesture == "none" else int(gesture)
     return int(np.random.SeedSequence([int(dataset_seed), code, int(index)]).generate_state(1)[0])
+
+
+NONE_SEED_CODE = 1000  # take_seed's code of the negatives (gesture "none"), apart from any gesture id
 
 
 def _random_colour(rng: np.random.Generator, avoid_hue_deg=(0.0, 50.0), sat=(0.2, 0.8), val=(0.25, 0.9)):
@@ -137,10 +151,17 @@ def _random_colour(rng: np.random.Generator, avoid_hue_deg=(0.0, 50.0), sat=(0.2
 
 
 def sample_take(take_id: str, gesture, split: str, seed: int, width: int = DEFAULT_SIZE[0],
-                height: int = DEFAULT_SIZE[1], fps: float = DEFAULT_FPS, glove: bool = False) -> TakeSpec:
-    """Draws a take of ``gesture`` from ``seed``: body, motion, camera, lighting, colours, clutter, noise."""
+                height: int = DEFAULT_SIZE[1], fps: float = DEFAULT_FPS, glove: bool = False,
+                realism: bool = False, mixed_format: bool = False) -> TakeSpec:
+    """Draws a take of ``gesture`` from ``seed``: body, motion, camera, lighting, colours, clutter, noise.
+
+    With ``realism`` the take is filmed like webcam footage (gest_drake.demonstrator.webcam): drawn from a
+    second generator of the same seed on top of the default draws, which stay as they are. With
+    ``mixed_format`` too, the take draws its size (160x120 to 640x480) and frame rate (15-30 fps)
+    instead of taking ``width``, ``height`` and ``fps``.
+    """
     if gesture != RANDOM and gesture not in GESTURE_NAMES:
-        raise ValueError(f"gesture must be 1-4 or 'random', not {gesture!r}")
+        raise ValueError(f"gesture must be 1-4 or 'random', not {gesture!r} (negatives: sample_negative_take)")
     rng = np.random.default_rng(seed)
     body_scale = float(rng.uniform(0.9, 1.1))
     arm_scale = float(body_scale * rng.uniform(0.93, 1.07))
@@ -160,7 +181,7 @@ def sample_take(take_id: str, gesture, split: str, seed: int, width: int = DEFAU
         position = (float(rng.uniform(-1.3, 1.0)), float(rng.uniform(0.5, 1.2)), float(rng.uniform(0.5, 2.3)))
         clutter.append(Clutter(shape, size, position, float(rng.uniform(0, np.pi)), _random_colour(rng)))
     key_dir = np.array([rng.uniform(-0.6, 0.6), 1.0, rng.uniform(-0.9, -0.2)])
-    return TakeSpec(
+    spec = TakeSpec(
         take_id=take_id, gesture=gesture, split=split, seed=int(seed), width=int(width), height=int(height),
         fps=float(fps), arm_scale=arm_scale, body_scale=body_scale, hand_scale=hand_scale,
         skin_rgb=tuple(float(c) for c in skin), shirt_rgb=_random_colour(rng, sat=(0.3, 0.9), val=(0.2, 0.7)),
@@ -173,3 +194,29 @@ def sample_take(take_id: str, gesture, split: str, seed: int, width: int = DEFAU
         background_rgb=_random_colour(rng, sat=(0.0, 0.35), val=(0.45, 0.95)),
         clutter=tuple(clutter), noise_sigma=float(rng.uniform(1.0, 4.0)), gain_jitter=float(rng.uniform(0.0, 0.02)),
     )
+    if realism:
+        from gest_drake.demonstrator.webcam import realism_rng, sample_realism
+
+        spec = sample_realism(spec, realism_rng(seed), mixed_format)
+    return spec
+
+
+def sample_negative_take(take_id: str, kind: str, split: str, seed: int, width: int = DEFAULT_SIZE[0],
+                         height: int = DEFAULT_SIZE[1], fps: float = DEFAULT_FPS, glove: bool = False,
+                         realism: bool = False, mixed_format: bool = False) -> TakeSpec:
+    """Draws a take of a motion that is none of the gestures (gest_drake.demonstrator.negatives: kind
+    "circle_cw", "sweep", "idle", "face_touch" or "arms_cross") from ``seed``: gesture "none" (label 0).
+
+    The person, camera and room are drawn as for a random-motion take of the same seed; the motion from
+    a generator of its own.
+    """
+    from gest_drake.demonstrator.negatives import NONE, sample_negative_motion
+
+    spec = sample_take(take_id, RANDOM, split, seed, width, height, fps, glove)
+    motion = sample_negative_motion(kind, np.random.default_rng(np.random.SeedSequence([int(seed), 0x4E6A7])))
+    spec = replace(spec, gesture=NONE, motion=motion)
+    if realism:
+        from gest_drake.demonstrator.webcam import realism_rng, sample_realism
+
+        spec = sample_realism(spec, realism_rng(seed), mixed_format)
+    return spec

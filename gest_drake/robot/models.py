@@ -31,6 +31,11 @@ JOINT_NAMES = (
 
 def models_dir() -> Path:
     """Returns the folder that holds ``package.xml`` and the SDF models."""
+    # A source checkout's own models first (a git worktree imported through PYTHONPATH while another
+    # checkout is installed editable must see its own meshes), then the installed package's.
+    checkout = Path(__file__).resolve().parents[2] / "models"
+    if (checkout / "package.xml").is_file() and (checkout / "demonstrator.sdf").is_file():
+        return checkout
     try:
         root = Path(str(importlib.resources.files("gest_drake.models")))
     except ModuleNotFoundError:  # pragma: no cover - only in a broken install

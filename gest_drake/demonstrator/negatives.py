@@ -1,0 +1,99 @@
+"""Motions that are none of the four gestures (numpy only): the negatives a classifier must call
+"unidentified" (``gest-drake dataset --negatives N``).
+
+The take's gesture is :data:`NONE` (label 0 in training and evaluation) and its motion's
+``random_terms`` name the kind (``{"negative": kind, ...}``):
+
+- ``circle_cw``: rotating's circle, but clockwise on screen (abduction leads flexion);
+- ``sweep``: the straight arm, raised in front to shoulder height, sweeps horizontally from the front
+  to the side and back (shoulder abduction of a flexed shoulder);
+- ``idle``: the arm hangs at the side and sways a little, with slow small random motion;
+- ``face_touch``: the hand goes to the face (chin, cheek), rests there and comes back, once or twice;
+- ``arms_cross``: the forearm folds across the chest, holds, and unfolds.
+
+Each is a function of time returning joint angles (T x 6, radians, gest_drake.robot.models.JOINT_NAMES
+order), clipped to the demonstrator's joint limits; every parameter comes from the take's seed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gest_drake.demonstrator.gestures import LOWER, UPPER, MotionParams
+
+NONE = "none"
+NEGATIVE_KINDS = ("circle_cw", "sweep", "idle", "face_touch", "arms_cross")
+
+_REST = np.array([0.05, 0.12, 0.0, 0.2, 0.0, 0.0])
+# Poses solved on the demonstrator's forward kinematics (nominal body): the hand at the chin, in front
+# of the face; the hand at the left upper arm, forearm across the chest.
+_FACE = np.array([1.218, -0.029, 0.658, 2.369, 0.0, 0.021])
+_CROSS = np.array([0.317, -0.117, 1.309, 1.703, 0.0, 0.103])
+_HOLD = {"face_touch": _FACE, "arms_cross": _CROSS}
+_CIRCLE = dict(pose=np.array([0.90, 0.35, 0.0, 0.50, 0.0, 0.0]), amplitude=np.array([0.28, 0.28, 0, 0, 0, 0]))
+_SWEEP = dict(pose=np.array([1.45, 0.75, 0.0, 0.12, 0.0, 0.0]), amplitude=np.array([0.05, 0.55, 0.0, 0.05, 0.0, 0.0]))
+
+
+def sample_negative_motion(kind: str, rng: np.random.Generator) -> MotionParams:
+    """Draws a performance of the negative ``kind`` from ``rng``."""
+    if kind not in NEGATIVE_KINDS:
+        raise ValueError(f"negative kind must be one of {', '.join(NEGATIVE_KINDS)}, not {kind!r}")
+    offset = tuple(float(o) for o in rng.normal(0.0, 0.05, size=6))
+    sway = dict(frequency=rng.uniform(0.1, 0.5, size=(6, 2)).tolist(),
+                amplitude=rng.uniform(0.01, 0.06, size=(6, 2)).tolist(),
+                phase=rng.uniform(0, 2 * np.pi, size=(6, 2)).tolist())
+    terms = dict(negative=kind, sway=sway)
+    if kind in ("circle_cw", "sweep"):
+        frequency = float(rng.uniform(0.5, 2.0))
+        cycles = float(np.clip(np.round(frequency * rng.uniform(2.0, 5.0)), 2, 10))
+        return MotionParams(frequency, float(rng.uniform(0.6, 1.4)), cycles, float(rng.uniform(0, 2 * np.pi)),
+                            offset, terms)
+    if kind == "idle":
+        return MotionParams(1.0, float(rng.uniform(0.5, 2.0)), float(rng.uniform(2.5, 5.0)), 0.0, offset, terms)
+    # face_touch, arms_cross: reach (0.5-1 s), hold (0.5-2 s), return (0.5-1 s), rest; once or twice.
+    repeats = int(rng.integers(1, 3))
+    terms.update(reach_s=float(rng.uniform(0.5, 1.0)), hold_s=float(rng.uniform(0.5, 2.0)),
+                 rest_s=float(rng.uniform(0.3, 1.0)))
+    period = 2 * terms["reach_s"] + terms["hold_s"] + terms["rest_s"]
+    return MotionParams(1.0 / period, float(rng.uniform(0.92, 1.0)), float(repeats) + 0.25, 0.0, offset, terms)
+
+
+def _sway(terms: dict, t: np.ndarray, scale: float) -> np.ndarray:
+    sway = terms["sway"]
+    freq, amp, phase = (np.asarray(sway[key])[None] for key in ("frequency", "amplitude", "phase"))
+    return scale * np.sum(amp * np.sin(2 * np.pi * freq * t[:, None, None] + phase), axis=-1)
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def negative_trajectory(motion: MotionParams, times: np.ndarray) -> np.ndarray:
+    """Joint angles (len(times) x 6, radians) of the negative motion ``motion`` at ``times`` (s)."""
+    terms = motion.random_terms
+    kind = terms.get("negative")
+    t = np.asarray(times, dtype=float)
+    offset = np.asarray(motion.pose_offset)[None]
+    if kind == "circle_cw":
+        # Abduction leads flexion by a quarter period: clockwise on screen (rotating lags it).
+        angle = 2 * np.pi * motion.frequency_hz * t[:, None] + motion.phase + np.array([0, np.pi / 2, 0, 0, 0, 0])
+        q = _CIRCLE["pose"][None] + offset + motion.amplitude * _CIRCLE["amplitude"][None] * np.sin(angle)
+    elif kind == "sweep":
+        angle = 2 * np.pi * motion.frequency_hz * t[:, None] + motion.phase
+        q = _SWEEP["pose"][None] + offset + motion.amplitude * _SWEEP["amplitude"][None] * np.sin(angle)
+    elif kind == "idle":
+        q = _REST[None] + offset + _sway(terms, t, motion.amplitude)
+    elif kind in _HOLD:
+        reach, hold, rest = terms["reach_s"], terms["hold_s"], terms["rest_s"]
+        period = 2 * reach + hold + rest
+        phase = np.mod(t, period)
+        # 0 at rest, 1 at the held pose: up during the reach, held, down during the return.
+        s = np.where(phase < reach, _smoothstep(phase / reach),
+                     np.where(phase < reach + hold, 1.0, _smoothstep(1 - (phase - reach - hold) / reach)))
+        s = np.where(phase >= 2 * reach + hold, 0.0, s) * motion.amplitude
+        target = _HOLD[kind][None]
+        q = (1 - s[:, None]) * _REST[None] + s[:, None] * target + offset * 0.5 + _sway(terms, t, 0.5)
+    else:
+        raise ValueError(f"not a negative motion: {kind!r}")
+    return np.clip(q, LOWER, UPPER)
