@@ -31,7 +31,7 @@ _FACE = np.array([1.218, -0.029, 0.658, 2.369, 0.0, 0.021])
 _CROSS = np.array([0.317, -0.117, 1.309, 1.703, 0.0, 0.103])
 _HOLD = {"face_touch": _FACE, "arms_cross": _CROSS}
 _CIRCLE = dict(pose=np.array([0.90, 0.35, 0.0, 0.50, 0.0, 0.0]), amplitude=np.array([0.28, 0.28, 0, 0, 0, 0]))
-_SWEEP = dict(pose=np.array([1.45, 0.75, 0.0, 0.12, 0.0, 0.0]), amplitude=np.array([0.05, 0.55, 0.0, 0.05, 0.0, 0.0]))
+_SWEEP = dict(pose=np.array([1.57, 0.75, 0.0, 0.1, 0.0, 0.0]), amplitude=np.array([0.0, 0.65, 0.0, 0.05, 0.0, 0.0]))
 
 
 def sample_negative_motion(kind: str, rng: np.random.Generator) -> MotionParams:
@@ -49,7 +49,7 @@ def sample_negative_motion(kind: str, rng: np.random.Generator) -> MotionParams:
         return MotionParams(frequency, float(rng.uniform(0.6, 1.4)), cycles, float(rng.uniform(0, 2 * np.pi)),
                             offset, terms)
     if kind == "idle":
-        return MotionParams(1.0, float(rng.uniform(0.5, 2.0)), float(rng.uniform(2.5, 5.0)), 0.0, offset, terms)
+        return MotionParams(1.0, float(rng.uniform(0.5, 1.2)), float(rng.uniform(2.5, 5.0)), 0.0, offset, terms)
     # face_touch, arms_cross: reach (0.5-1 s), hold (0.5-2 s), return (0.5-1 s), rest; once or twice.
     repeats = int(rng.integers(1, 3))
     terms.update(reach_s=float(rng.uniform(0.5, 1.0)), hold_s=float(rng.uniform(0.5, 2.0)),

@@ -53,7 +53,7 @@ def write_preview(dataset_dir: os.PathLike | str, columns: int = 4) -> Path:
             continue
         seen.add(gesture)
         frames, truth = load_take(dataset_dir, entry["id"])
-        name = GESTURE_NAMES.get(gesture, "random motion")
+        name = GESTURE_NAMES.get(gesture, "none of the gestures" if gesture == "none" else "random motion")
         rows.append(_row(frames, truth, f"{entry['id']}: {name}", columns))
     if not rows:
         raise ValueError(f"{dataset_dir} has no complete take to preview")
