@@ -160,7 +160,7 @@ def _add_dataset(subparsers) -> None:
     parser.add_argument("--mixed-format", action="store_true",
                         help="with --realism: each take draws its size (160x120 to 640x480) and frame rate "
                              "(15-30 fps) instead of --size and --fps")
-    parser.add_argument("--negatives", type=int, metavar="N", default=0,
+    parser.add_argument("--negatives", type=_whole(0, dataset.MAX_TAKES), metavar="N", default=0,
                         help="takes of motions that are none of the gestures (clockwise circles, horizontal sweeps, "
                              "idle, touching the face, arms crossing), gesture 'none'")
     parser.add_argument("--quiet", action="store_true",

@@ -135,14 +135,15 @@ def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
     """
     if not takes:
         return 0
-    longest = sorted((spec.num_frames for spec in takes), reverse=True)[:jobs]
-    spec = takes[0]
-    needed = sum(longest) * spec.width * spec.height * RENDER_BYTES_PER_PIXEL
+    # Takes may differ in size and rate (mixed_format): the jobs largest ones at once, pixels x frames.
+    largest = sorted(takes, key=lambda spec: spec.num_frames * spec.width * spec.height, reverse=True)[:jobs]
+    needed = sum(spec.num_frames * spec.width * spec.height for spec in largest) * RENDER_BYTES_PER_PIXEL
     available = available_memory_bytes()
     if available is not None and needed > 0.8 * available:
+        spec = largest[0]
         raise InvalidArgument("size", f"{spec.width}x{spec.height} at {spec.fps:g} fps needs about "
-                                      f"{needed / 2**30:.1f} GiB to render {len(longest)} take(s) at once "
-                                      f"(--jobs {jobs}; the longest has {longest[0]} frames), and "
+                                      f"{needed / 2**30:.1f} GiB to render {len(largest)} take(s) at once "
+                                      f"(--jobs {jobs}; the largest has {spec.num_frames} frames), and "
                                       f"{available / 2**30:.1f} GiB are available: lower --size, --fps or --jobs")
     return needed
 
@@ -173,7 +174,7 @@ def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int =
                                      f"not {fps:g}")
     if not (isinstance(codec, str) and len(codec) == 4):
         raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
-    negatives = _check_count("negatives", negatives, 0)
+    negatives = _check_count("negatives", negatives, 0, MAX_TAKES)
     if mixed_format and not realism:
         raise InvalidArgument("mixed_format", "needs realism (the webcam look): use both")
     return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec,
