@@ -106,17 +106,18 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
     from gest_drake.core import flow as flow_core
     from gest_drake.core import mhi as mhi_core
     from gest_drake.core import neurons as neuron_core
-    from gest_drake.core.hand import HandTracker
     from gest_drake.core.opencv_threads import single_threaded
+    from gest_drake.core.perception import PerceptionConfig
     from gest_drake.diagrams import build_perception_diagram, run_perception
-    from gest_drake.systems.video_source import VideoSource
+    from gest_drake.sources import FrameArray
 
     rows = []
     for width, height in sizes:
         take = _rendered_take(width, height)
         frames, count, size = take.frames, len(take.frames), f"{width}x{height}"
         grey = np.stack([cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY) for frame in frames])
-        tracker = HandTracker()
+        perception = PerceptionConfig()
+        tracker = perception.make_tracker()
         states = [tracker.initial_state()]
         observations = []
         for frame in frames:
@@ -138,9 +139,9 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
             histories.append(mhi_core.mhi_step(histories[-1], response))
 
         def whole_diagram():
-            run_perception(build_perception_diagram(VideoSource(frames, take.spec.fps)))
+            run_perception(build_perception_diagram(FrameArray(frames, take.spec.fps), perception))
 
-        built = build_perception_diagram(VideoSource(frames, take.spec.fps))
+        built = build_perception_diagram(FrameArray(frames, take.spec.fps), perception)
 
         def simulation_only():  # the built diagram played again from a fresh context: per-frame cost
             run_perception(built)
@@ -242,14 +243,14 @@ def bench_imitation() -> list[BenchRow]:
         from gest_drake.video import read_video
 
         from gest_drake.diagrams import build_imitation_diagram, record_frames
-        from gest_drake.systems.video_source import VideoSource
+        from gest_drake.sources import FrameArray
 
         clips = [read_video(v) for v in videos]
         seconds_of_video = sum(len(frames) for frames in clips) / 30.0
 
         def simulate(meshcat):
             for frames in clips:  # the diagram's simulation alone: built, then played over the video
-                built = build_imitation_diagram(VideoSource(frames, 30.0), model, meshcat)
+                built = build_imitation_diagram(FrameArray(frames, 30.0), model, meshcat)
                 port = built.diagram.GetOutputPort("joint_angles")
                 record_frames(built.diagram, built.fps, built.num_frames, {"q": lambda c: port.Eval(c)})
 

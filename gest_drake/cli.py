@@ -138,6 +138,25 @@ def _run_bench(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# perception settings shared by observe, train, imitate, evaluate and figure
+
+
+def _add_glove(parser, help: str = "track a blue glove instead of skin (the colour model of 'dataset --glove')"):
+    parser.add_argument("--glove", action="store_true", help=help)
+
+
+def _perception(args: argparse.Namespace, model=None):
+    """The PerceptionConfig of a command: ``model``'s (or the defaults), the glove's colour model with
+    --glove, tracker seed --seed."""
+    from gest_drake.core.perception import PerceptionConfig
+
+    config = PerceptionConfig.of_model(model) if model is not None else PerceptionConfig()
+    if getattr(args, "glove", False):
+        config = config.replace(colour="glove")
+    return config.with_seed(args.seed)
+
+
+# --------------------------------------------------------------------------------------------------
 # observe
 
 
@@ -154,18 +173,17 @@ def _add_observe(subparsers) -> None:
     parser.add_argument("--mst", action="store_true", help="also record the MST population (T x 3 x 12 x N)")
     parser.add_argument("--json", action="store_true", help="print the per-frame results as JSON")
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the SSGA-1 tracker")
+    _add_glove(parser)
     parser.set_defaults(run=_run_observe, parser=parser)
 
 
 def _run_observe(args: argparse.Namespace) -> int:
     import json
 
-    from gest_drake.diagrams import build_perception_diagram, run_perception
+    from gest_drake.observe import observe
     from gest_drake.store import save_npz_atomic
-    from gest_drake.systems.video_source import VideoSource
 
-    perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
-    result = run_perception(perception, keep_mst=args.mst, progress=not args.json)
+    result = observe(args.video, _perception(args), keep_mst=args.mst, progress=not args.json)
     if args.out:
         save_npz_atomic(args.out, **result)
     if args.json:
@@ -235,6 +253,8 @@ def _add_train(subparsers) -> None:
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
                         help="videos observed in parallel (does not change the result)")
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the trackers and the SOM")
+    _add_glove(parser, "track a blue glove instead of skin (default: the dataset's own: the glove when it was "
+                       "rendered with 'dataset --glove'); the model records it for imitate and evaluate")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
     parser.set_defaults(run=_run_train, parser=parser)
 
@@ -245,7 +265,7 @@ def _run_train(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise InvalidArgument("jobs", f"must be at least 1, not {args.jobs}")
     model, _ = train_model(args.dataset, args.out, preset=args.preset, jobs=args.jobs, seed=args.seed,
-                           progress=not args.quiet)
+                           progress=not args.quiet, perception=_perception(args) if args.glove else None)
     if not args.quiet:
         info = model.info
         print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes, {info['frames']} frames, "
@@ -267,9 +287,19 @@ def _add_imitate(subparsers) -> None:
                     "trajectory for the retargeted hand path, seeded from the knowledge database of the "
                     "model (MODEL_DIR/knowledge.sqlite, improved trial after trial), from Drake inverse "
                     "kinematics and from the GRNN. --html records the arm's motion beside the observed hand "
-                    "path as one self-contained HTML file (Meshcat).",
+                    "path as one self-contained HTML file (Meshcat). "
+                    "--camera N imitates a live camera instead (cv2.VideoCapture(N), visuomotor mode): "
+                    "it takes the newest frame at each frame period (dropping frames rather than falling "
+                    "behind), prints a line each time the recognised gesture changes, and stops at the end "
+                    "of the stream or on Ctrl-C with a summary (frames imitated, dropped, lag; exit status 0). "
+                    "Tests put a fake capture device in place of the camera: set GEST_DRAKE_CAPTURE="
+                    "module:callable, a factory called with N that returns an object with "
+                    "cv2.VideoCapture's isOpened/read/get/release (e.g. gest_drake.sources.FakeCapture, "
+                    "which plays a video at a set rate).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("video", metavar="VIDEO", help="a colour video file")
+    parser.add_argument("video", metavar="VIDEO", nargs="?", help="a colour video file (or give --camera)")
+    parser.add_argument("--camera", type=int, metavar="N",
+                        help="imitate live from camera index N instead of a video (see above)")
     parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
     parser.add_argument("--mode", choices=["visuomotor", "trajectory"], default="visuomotor", help="imitation mode")
     parser.add_argument("--html", metavar="FILE.html", help="write the Meshcat recording here")
@@ -279,6 +309,7 @@ def _add_imitate(subparsers) -> None:
                         help="trajectory mode: neither read nor update the knowledge database")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the tracker and of SSGA-2")
+    _add_glove(parser, "track a blue glove instead of skin (default: the colour model MODEL_DIR was trained with)")
     parser.set_defaults(run=_run_imitate, parser=parser)
 
 
@@ -289,6 +320,11 @@ def _run_imitate(args: argparse.Namespace) -> int:
     from gest_drake.knowledge import KnowledgeBase
     from gest_drake.model import GestureModel
 
+    if (args.video is None) == (args.camera is None):
+        raise InvalidArgument("video", "give a video file or --camera N, not both" if args.video else
+                              "is missing: give a video file or --camera N")
+    if args.camera is not None:
+        return _run_imitate_live(args)
     model = GestureModel.load(args.model)
     meshcat = None
     if args.meshcat:
@@ -299,7 +335,7 @@ def _run_imitate(args: argparse.Namespace) -> int:
         knowledge = KnowledgeBase(model.knowledge_path)
     try:
         result = imitate(args.video, model, mode=args.mode, html=args.html, meshcat=meshcat, knowledge=knowledge,
-                         seed=args.seed, progress=not args.json)
+                         seed=args.seed, progress=not args.json, perception=_perception(args, model))
     finally:
         if knowledge is not None:
             knowledge.close()
@@ -309,6 +345,39 @@ def _run_imitate(args: argparse.Namespace) -> int:
         print(f"{args.video}: {result.frames} frames, gesture {result.gesture_name}"
               f"{'' if result.gesture is None else f' ({result.gesture})'}, SOM node {result.som_node}, "
               f"mode {result.mode}" + (f"; wrote {result.html}" if result.html else ""))
+    if args.meshcat and sys.stdin.isatty():
+        input("Meshcat is serving the arm; press Enter to exit. ")
+    return 0
+
+
+def _run_imitate_live(args: argparse.Namespace) -> int:
+    """``imitate --camera N``: gest_drake.live.imitate_live, a line per change of the verdict."""
+    import json
+
+    from gest_drake.imitation import new_meshcat
+    from gest_drake.live import imitate_live
+    from gest_drake.model import GestureModel
+    from gest_drake.sources import LiveCamera
+
+    if args.html:
+        raise InvalidArgument("html", "does not apply to --camera (a live stream has no end to record)")
+    model = GestureModel.load(args.model)
+    perception = _perception(args, model)
+    with LiveCamera(args.camera) as camera:
+        meshcat = None
+        if args.meshcat:
+            meshcat = new_meshcat()
+            print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+        if not args.json:
+            print(f"watching camera {args.camera} ({camera.size[0]}x{camera.size[1]}, {camera.fps:g} fps); "
+                  "Ctrl-C stops", file=sys.stderr, flush=True)
+
+        def changed(verdict: dict) -> None:
+            print(json.dumps(verdict) if args.json else
+                  f"frame {verdict['frame']} ({verdict['time_s']:.1f} s): {verdict['name']}", flush=True)
+
+        summary = imitate_live(camera, model, meshcat=meshcat, perception=perception, on_change=changed)
+    print(json.dumps(dict(summary=summary.to_json())) if args.json else summary.text(), flush=True)
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is serving the arm; press Enter to exit. ")
     return 0
@@ -339,6 +408,7 @@ def _add_evaluate(subparsers) -> None:
     parser.add_argument("--ssga-budget", type=int, default=None, metavar="N",
                         help="SSGA-2 evaluations per configuration (default: the paper's 1000)")
     parser.add_argument("--no-observer", action="store_true", help="skip the automated observer (no rendering)")
+    _add_glove(parser, "track a blue glove instead of skin (default: the colour model MODEL_DIR was trained with)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
     parser.set_defaults(run=_run_evaluate, parser=parser)
 
@@ -346,8 +416,14 @@ def _add_evaluate(subparsers) -> None:
 def _run_evaluate(args: argparse.Namespace) -> int:
     from gest_drake.evaluation import evaluate
 
+    perception = None
+    if args.glove:
+        from gest_drake.model import GestureModel
+
+        perception = _perception(args, GestureModel.load(args.model))
     results = evaluate(args.dataset, args.model, args.out, real=args.real, jobs=args.jobs, seed=args.seed,
-                       progress=not args.quiet, ssga_budget=args.ssga_budget, observer=not args.no_observer)
+                       progress=not args.quiet, ssga_budget=args.ssga_budget, observer=not args.no_observer,
+                       perception=perception)
     if not args.quiet:
         print(summary_lines(results, args.out))
     return 0
@@ -402,13 +478,12 @@ def _add_figure(subparsers) -> None:
 def _run_figure(args: argparse.Namespace) -> int:
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
-    from gest_drake.systems.video_source import VideoSource
 
     if Path(args.out).suffix.lower() != ".png":
         raise InvalidArgument("out", f"must name a .png file, not {args.out!r}")
     if not Path(args.out).resolve().parent.is_dir():
         raise InvalidArgument("out", f"names a folder that does not exist: {Path(args.out).parent}")
-    perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
+    perception = build_perception_diagram(args.video, _perception(args))
     seen = observe_frame(perception, args.frame)
     fields = perception.neurons.fields
     neuron_figure(seen[args.population], fields, args.out, frame_rgb=seen["image"], hand_mask=seen["hand_mask"],

@@ -9,12 +9,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from gest_drake.core.features import direction_distribution
-from gest_drake.core.flow import FlowConfig
-from gest_drake.core.hand import ColourModel, HandConfig
-from gest_drake.core.neurons import NeuronConfig
+from gest_drake.core.perception import PerceptionConfig
+from gest_drake.sources import FrameSource, as_frame_source
 from gest_drake.systems.perception import AffineFlow, HandSegmenter, MotionHistoryImage, TunedNeurons
 from gest_drake.systems.timing import frame_read_time
-from gest_drake.systems.video_source import VideoSource
 
 
 @dataclass
@@ -29,12 +27,26 @@ class PerceptionSystems:
 
 @dataclass
 class PerceptionDiagram:
+    """The perception diagram (see :func:`build_perception_diagram`) and the source it plays."""
+
     diagram: object
-    source: VideoSource
+    source: FrameSource
     segmenter: HandSegmenter
     flow: AffineFlow
     neurons: TunedNeurons
     history: MotionHistoryImage
+
+    @property
+    def fps(self) -> float:
+        return self.source.fps
+
+    @property
+    def num_frames(self) -> int | None:
+        return self.source.num_frames
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        return self.source.size
 
 
 PERCEPTION_OUTPUTS = (("segmenter", "hand_state"), ("segmenter", "hand_mask"), ("flow", "theta"),
@@ -42,17 +54,19 @@ PERCEPTION_OUTPUTS = (("segmenter", "hand_state"), ("segmenter", "hand_mask"), (
 
 
 def add_perception(builder: DiagramBuilder, image_port, width: int, height: int, fps: float,
-                   hand_config: HandConfig | None = None, colour: ColourModel | None = None,
-                   flow_config: FlowConfig | None = None, neuron_config: NeuronConfig | None = None,
-                   mhi_duration: int = 5, seed: int = 0) -> PerceptionSystems:
+                   perception: PerceptionConfig | None = None, tracker=None) -> PerceptionSystems:
     """Adds hand_segmenter -> affine_flow -> tuned_neurons -> motion_history to ``builder``, fed by
-    ``image_port`` (an ImageRgba8U output: a VideoSource, or a simulated camera) of ``width`` x
-    ``height`` frames at ``fps``."""
-    segmenter = builder.AddNamedSystem("hand_segmenter", HandSegmenter(width, height, fps, hand_config, colour, seed))
-    flow = builder.AddNamedSystem("affine_flow", AffineFlow(width, height, flow_config))
-    neurons = builder.AddNamedSystem("tuned_neurons", TunedNeurons(width, height, neuron_config))
+    ``image_port`` (an ImageRgba8U output: any frame source's, gest_drake.sources) of ``width`` x
+    ``height`` frames at ``fps``, with the settings of ``perception`` (default: PerceptionConfig()) and
+    ``tracker`` (default: the one ``perception`` makes)."""
+    perception = perception or PerceptionConfig()
+    if tracker is None:
+        tracker = perception.make_tracker()
+    segmenter = builder.AddNamedSystem("hand_segmenter", HandSegmenter(width, height, fps, tracker=tracker))
+    flow = builder.AddNamedSystem("affine_flow", AffineFlow(width, height, perception.flow))
+    neurons = builder.AddNamedSystem("tuned_neurons", TunedNeurons(width, height, perception.neurons))
     shape = neurons.GetOutputPort("mst").Allocate().get_value().shape
-    history = builder.AddNamedSystem("motion_history", MotionHistoryImage(shape, fps, mhi_duration))
+    history = builder.AddNamedSystem("motion_history", MotionHistoryImage(shape, fps, perception.mhi_duration))
     builder.Connect(image_port, segmenter.GetInputPort("image"))
     builder.Connect(segmenter.GetOutputPort("segmented_frames"), flow.GetInputPort("segmented_frames"))
     builder.Connect(flow.GetOutputPort("flow_field"), neurons.GetInputPort("flow_field"))
@@ -60,27 +74,33 @@ def add_perception(builder: DiagramBuilder, image_port, width: int, height: int,
     return PerceptionSystems(segmenter, flow, neurons, history)
 
 
-def image_size_of(source: VideoSource) -> tuple[int, int]:
-    image = source.GetOutputPort("image").Allocate().get_value()
-    return image.width(), image.height()
+def _add_source_and_perception(builder: DiagramBuilder, source, perception: PerceptionConfig | None):
+    """The frame source's system and the perception stages after it (the tracker made for this source)."""
+    perception = perception or PerceptionConfig()
+    image_port = source.add_to(builder)
+    width, height = source.size
+    stages = add_perception(builder, image_port, width, height, source.fps, perception,
+                            perception.make_tracker(source.name))
+    return image_port, stages
 
 
-def build_perception_diagram(source: VideoSource, hand_config: HandConfig | None = None,
-                             colour: ColourModel | None = None, flow_config: FlowConfig | None = None,
-                             neuron_config: NeuronConfig | None = None, mhi_duration: int = 5,
-                             seed: int = 0) -> PerceptionDiagram:
-    """video_source -> hand_segmenter -> affine_flow -> tuned_neurons -> motion_history.
+def build_perception_diagram(source, perception: PerceptionConfig | None = None,
+                             seed: int | None = None) -> PerceptionDiagram:
+    """frame source -> hand_segmenter -> affine_flow -> tuned_neurons -> motion_history.
 
-    Exported output ports: image, frame_index, hand_state (4), hand_mask, theta (6), v1_mt, mst,
-    history, histogram (36).
+    Args:
+        source: any frame source (gest_drake.sources: a VideoFile, FrameArray, DemonstratorCamera or
+            LiveCamera), or a video file's path.
+        perception: the perception settings and tracker (default: PerceptionConfig(): SSGA-1, skin).
+        seed: the tracker's seed, in place of ``perception.seed``.
+
+    Exported output ports: image, hand_state (4), hand_mask, theta (6), v1_mt, mst, history,
+    histogram (36).
     """
+    source = as_frame_source(source)
     builder = DiagramBuilder()
-    width, height = image_size_of(source)
-    builder.AddNamedSystem("video_source", source)
-    stages = add_perception(builder, source.GetOutputPort("image"), width, height, source.fps, hand_config,
-                            colour, flow_config, neuron_config, mhi_duration, seed)
-    for port in ("image", "frame_index"):
-        builder.ExportOutput(source.GetOutputPort(port), port)
+    image_port, stages = _add_source_and_perception(builder, source, (perception or PerceptionConfig()).with_seed(seed))
+    builder.ExportOutput(image_port, "image")
     for stage, port in PERCEPTION_OUTPUTS:
         builder.ExportOutput(getattr(stages, stage).GetOutputPort(port), port)
     diagram = builder.Build()
@@ -154,10 +174,9 @@ def run_perception(perception: PerceptionDiagram, keep_mst: bool = False, progre
     gest_drake.core.features.direction_distribution), and with ``keep_mst`` the MST population
     (T x 3 x 12 x N); plus fps and image_size [width, height].
     """
-    source = perception.source
-    records = record_frames(perception.diagram, source.fps, source.num_frames,
+    records = record_frames(perception.diagram, perception.fps, perception.num_frames,
                             perception_readers(perception.diagram, keep_mst), progress)
-    return observation_from_records(records, source.fps, image_size_of(source))
+    return observation_from_records(records, perception.fps, perception.image_size)
 
 
 def observe_frame(perception: PerceptionDiagram, frame: int) -> dict:
@@ -169,13 +188,13 @@ def observe_frame(perception: PerceptionDiagram, frame: int) -> dict:
     """
     from gest_drake.errors import InvalidArgument
 
-    count = perception.source.num_frames
+    count = perception.num_frames
     if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or not 0 <= frame < count:
         raise InvalidArgument("frame", f"must be a frame index from 0 to {count - 1}, not {frame!r}")
     diagram = perception.diagram
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0)
-    simulator.AdvanceTo(frame_read_time(int(frame), perception.source.fps))
+    simulator.AdvanceTo(frame_read_time(int(frame), perception.fps))
     context = simulator.get_context()
     value = {name: diagram.GetOutputPort(name).Eval(context) for name in ("hand_mask", "v1_mt", "mst", "hand_state")}
     value["image"] = diagram.GetOutputPort("image").Eval(context).data[:, :, :3].copy()
@@ -194,15 +213,18 @@ class ImitationDiagram:
     visuomotor: object | None
     classifier: object | None
     arm: object
+    source: FrameSource | None = None
+    source_port: object | None = None  # the frame source system's image output port
 
 
 def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor", trajectory=None,
-                            X_WB=None, seed: int = 0) -> ImitationDiagram:
+                            X_WB=None, perception: PerceptionConfig | None = None,
+                            seed: int | None = None) -> ImitationDiagram:
     """Perception -> GRNN visuo-motor map -> imitator arm (-> Meshcat), with the gesture classifier beside.
 
     Args:
-        source: a :class:`VideoSource`, or a gest_drake.demonstrator.take.TakeSpec: the simulated
-            demonstrator's camera then replaces the video file in the same diagram.
+        source: any frame source (gest_drake.sources): a video file, frames in memory, the simulated
+            demonstrator's camera (DemonstratorCamera), a live camera; or a video file's path.
         model: a trained gest_drake.model.GestureModel.
         meshcat: a pydrake Meshcat to draw the arm in, or None.
         mode: "visuomotor": the arm follows the GRNN's joint angles frame by frame (seed 000);
@@ -210,7 +232,8 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
             frame, one configuration per video frame, while perception and the classifier run beside it.
         trajectory: T x 6 joint angles for mode "trajectory".
         X_WB: the arm's base pose (default: at the demonstrator's shoulder).
-        seed: seed of the SSGA-1 tracker.
+        perception: the perception settings and tracker (default: PerceptionConfig()).
+        seed: the tracker's seed, in place of ``perception.seed``.
 
     Exported output ports: the perception ports (hand_state, hand_mask, theta, v1_mt, mst, history,
     histogram), grnn_joint_angles (6), joint_angles (6, what the arm shows), pulses (25),
@@ -223,18 +246,11 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
         from gest_drake.errors import InvalidArgument
 
         raise InvalidArgument("mode", f"must be 'visuomotor' or 'trajectory', not {mode!r}")
+    source = as_frame_source(source)
     builder = DiagramBuilder()
-    if isinstance(source, VideoSource):
-        builder.AddNamedSystem("video_source", source)
-        image_port = source.GetOutputPort("image")
-        (width, height), fps, count = image_size_of(source), source.fps, source.num_frames
-    else:  # a simulated demonstrator (a TakeSpec): its camera replaces the video file
-        from gest_drake.demonstrator.scene import build_demonstrator_diagram
-
-        demonstrator = builder.AddNamedSystem("demonstrator", build_demonstrator_diagram(source).diagram)
-        image_port = demonstrator.GetOutputPort("color_image")
-        (width, height), fps, count = (source.width, source.height), source.fps, source.num_frames
-    stages = add_perception(builder, image_port, width, height, fps, seed=seed)
+    image_port, stages = _add_source_and_perception(builder, source,
+                                                    (perception or PerceptionConfig()).with_seed(seed))
+    (width, height), fps, count = source.size, source.fps, source.num_frames
     neuron_shape = stages.neurons.GetOutputPort("mst").Allocate().get_value().shape
     # Limits come from the arm model itself (the cached bare plant; the diagram's own is built below).
     from gest_drake.robot.kinematics import shared_arm_plant
@@ -267,4 +283,5 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
         builder.ExportOutput(classifier.GetOutputPort(port), port)
     diagram = builder.Build()
     diagram.set_name(f"imitation_{mode}")
-    return ImitationDiagram(diagram, fps, count, (width, height), stages, visuomotor, classifier, arm)
+    return ImitationDiagram(diagram, fps, count, (width, height), stages, visuomotor, classifier, arm, source,
+                            image_port)

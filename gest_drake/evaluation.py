@@ -94,18 +94,21 @@ def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, b
     return results
 
 
-def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, seed: int) -> list[int]:
+def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, perception) -> list[int]:
     """The automated observer: the imitation rendered by the take's camera, observed, classified by
-    each model. The perception is the people's (the defaults) without the face prior: the robot has no
-    face (HandConfig.face_prior)."""
-    from gest_drake.core.hand import HandConfig
+    each model. The perception is the people's (``perception``, a PerceptionConfig) without the face
+    prior: the robot has no face (HandConfig.face_prior)."""
+    import dataclasses
+
     from gest_drake.demonstrator.robot_scene import render_imitation
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.observe import observe_frames
 
     spec = TakeSpec.from_json(spec_json)
     rendered = render_imitation(spec, trajectory)
-    observation = observe_frames(rendered.frames, spec.fps, seed=seed, hand_config=HandConfig(face_prior=False))
+    observation = observe_frames(rendered.frames, spec.fps, name=f"imitation of {spec.take_id}",
+                                 perception=perception.replace(hand=dataclasses.replace(perception.hand,
+                                                                                        face_prior=False)))
     return [int(_model(folder).classify(observation).gesture) for folder in model_folders]
 
 
@@ -144,7 +147,7 @@ def _score(gesture: int, path: np.ndarray, size: np.ndarray, fps: float) -> floa
 
 def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
              real: os.PathLike | str | None = None, jobs: int = 1, seed: int = 0, progress: bool = True,
-             ssga_budget: int | None = None, observer: bool = True) -> dict:
+             ssga_budget: int | None = None, observer: bool = True, perception=None) -> dict:
     """Evaluates a model on a dataset's validation takes and writes the report folder (atomically).
 
     Args:
@@ -159,6 +162,8 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         progress: progress bars on stderr.
         ssga_budget: SSGA-2 evaluations per configuration (default: the paper's 1000 T).
         observer: run the automated observer (rendering every imitation).
+        perception: gest_drake.core.perception.PerceptionConfig of every observation (default: the
+            model's, PerceptionConfig.of_model); its tracker seed is replaced by ``seed``.
 
     Returns:
         The results (also in results.json).
@@ -182,6 +187,9 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         raise InvalidArgument("out", f"names a folder inside one that does not exist: {out_dir.parent}")
     started_all = time.perf_counter()
     given = GestureModel.load(model_dir)
+    from gest_drake.core.perception import PerceptionConfig
+
+    perception = (perception or PerceptionConfig.of_model(given)).with_seed(seed)
     validation = dataset_takes(dataset, "validation", gestures_only=False)
     dataset = Path(dataset)
     pool = ProcessPool(jobs)
@@ -195,15 +203,16 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
             folders = {given.preset: str(Path(model_dir).resolve())}
             other = "paper" if given.preset == "default" else "default"
             train_takes = dataset_takes(dataset, "train")
-            train_obs = observe_videos(train_takes.video_paths(), seed=seed, jobs=jobs, progress=progress,
-                                       desc="observing training takes")
-            train_model(dataset, models_dir / other, preset=other, seed=seed, progress=False, observations=train_obs)
+            train_obs = observe_videos(train_takes.video_paths(), jobs=jobs, progress=progress,
+                                       desc="observing training takes", perception=perception)
+            train_model(dataset, models_dir / other, preset=other, seed=seed, progress=False, observations=train_obs,
+                        perception=perception)
             folders[other] = str((models_dir / other).resolve())
             timings["train_other_preset_s"] = time.perf_counter() - started
             # -- perception of every validation take
             started = time.perf_counter()
-            observations = observe_videos(validation.video_paths(), seed=seed, jobs=jobs, progress=progress,
-                                          desc="observing validation takes")
+            observations = observe_videos(validation.video_paths(), jobs=jobs, progress=progress,
+                                          desc="observing validation takes", perception=perception)
             timings["observe_s"] = time.perf_counter() - started
             entries = validation.entries
             labels = np.array(validation.labels)
@@ -297,7 +306,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 started = time.perf_counter()
                 order = [(preset, mode) for preset in PRESETS for mode in MODES]
                 calls = [(entries[k]["demonstrator"], results["presets"][preset]["_trajectories"][mode][k],
-                          (folders[preset],), seed) for preset, mode in order for k in range(len(entries))
+                          (folders[preset],), perception) for preset, mode in order for k in range(len(entries))
                          if labels[k]]
                 seen = pool.map(_observe_imitation, calls, progress, "observer (rendering imitations)", "imitation")
                 cursor = 0
@@ -314,7 +323,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 timings["observer_s"] = time.perf_counter() - started
             if real is not None:
                 started = time.perf_counter()
-                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget)
+                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget, perception)
                 timings["real_s"] = time.perf_counter() - started
             plot_trajectories = {preset: results["presets"][preset].pop("_trajectories") for preset in PRESETS}
             results["paper"] = dict(table1={GESTURE_NAMES[g]: v for g, v in PAPER_TABLE1.items()}, mean=PAPER_MEAN,
@@ -385,7 +394,8 @@ def _fig8_speedup(plans: dict, entries, verdicts) -> dict:
                 share_within_a_third=float(np.mean([r <= 1 / 3 for r in ratios])) if ratios else None)
 
 
-def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool, budget: int | None) -> dict:
+def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool, budget: int | None,
+                   perception=None) -> dict:
     """Classifies and imitates (both modes) the labelled real clips."""
     import csv
 
@@ -402,7 +412,8 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
     missing = [p for p in paths if not p.is_file()]
     if missing:
         raise InvalidArgument("real", f"{missing[0]} (listed in {labels_file}) does not exist")
-    observations = observe_videos(paths, seed=seed, jobs=jobs, progress=progress, desc="observing real clips")
+    observations = observe_videos(paths, seed=seed, jobs=jobs, progress=progress, desc="observing real clips",
+                                  perception=perception)
     out = dict(clips=[row["path"] for row in rows], motion=[row.get("motion", "") for row in rows],
                labels=[int(row["gesture"]) if row["gesture"].strip() else 0 for row in rows],
                found=[float(np.mean(o["found"])) for o in observations], presets={})

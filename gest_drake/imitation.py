@@ -97,6 +97,15 @@ def demonstrator_camera(width: int, height: int, spec=None):
     return camera_pose(spec), intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
 
 
+def source_camera(source):
+    """(X_WC, K) of the camera that filmed a frame source (gest_drake.sources): its own pose and
+    intrinsics where it knows them, else the nominal demonstrator camera at its size."""
+    width, height = source.size
+    X_WC, K = demonstrator_camera(width, height)
+    pose, intrinsics = source.camera_pose, source.intrinsics
+    return (X_WC if pose is None else pose), (K if intrinsics is None else np.asarray(intrinsics, float))
+
+
 def retarget_observation(observation: dict, X_WB: np.ndarray, camera):
     """The observed hand path of an observation (gest_drake.diagrams.run_perception) as end-effector
     targets for the arm based at X_WB, on the rays of ``camera`` = (X_WC RigidTransform, K), the camera
@@ -162,26 +171,15 @@ def _resample(trajectory: np.ndarray, frames: int) -> np.ndarray:
     return np.stack([np.interp(new, old, trajectory[:, j]) for j in range(trajectory.shape[1])], axis=1)
 
 
-def _make_source(video):
-    from gest_drake.demonstrator.take import TakeSpec
-    from gest_drake.systems.video_source import VideoSource
-
-    if isinstance(video, (str, os.PathLike)):
-        return VideoSource.from_file(video), None
-    if isinstance(video, TakeSpec):
-        return video, video
-    if isinstance(video, VideoSource):
-        return video, None
-    raise InvalidArgument("video", f"must be a video file, a VideoSource or a TakeSpec, not {type(video).__name__}")
-
-
 def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | None = None, meshcat=None,
-            knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None) -> ImitationResult:
+            knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None,
+            perception=None) -> ImitationResult:
     """Imitates one video with a trained model.
 
     Args:
-        video: a video file, a gest_drake.systems.video_source.VideoSource, or a TakeSpec (the simulated
-            demonstrator as the camera).
+        video: a video file, or any frame source with a frame count (gest_drake.sources: a VideoFile,
+            FrameArray, or DemonstratorCamera(spec): the simulated demonstrator as the camera, whose pose
+            and intrinsics then place the retargeted path).
         model: a gest_drake.model.GestureModel.
         mode: "visuomotor" or "trajectory" (module doc).
         html: write the Meshcat recording as one self-contained HTML file here (atomically).
@@ -190,6 +188,8 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         seed: seed of the tracker and of SSGA-2.
         progress: progress bars on stderr.
         ssga_config: gest_drake.core.ssga.SSGA2Config (default: the paper's settings).
+        perception: gest_drake.core.perception.PerceptionConfig (default: the model's,
+            PerceptionConfig.of_model); its tracker seed is replaced by ``seed``.
 
     Returns:
         An :class:`ImitationResult`.
@@ -200,7 +200,13 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
 
     if mode not in MODES:
         raise InvalidArgument("mode", f"must be one of {', '.join(MODES)}, not {mode!r}")
-    source, spec = _make_source(video)
+    from gest_drake.core.perception import PerceptionConfig
+    from gest_drake.sources import as_frame_source
+
+    source = as_frame_source(video)
+    if source.num_frames is None:
+        raise InvalidArgument("video", f"{source.name} has no end (a live camera): use gest_drake.live.imitate_live")
+    perception = (perception or PerceptionConfig.of_model(model)).with_seed(seed)
     if html is not None:
         html = Path(html)
         if html.suffix.lower() not in (".html", ".htm"):
@@ -212,7 +218,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
     timings = {}
     started = time.perf_counter()
     first = build_imitation_diagram(source, model, meshcat if mode == "visuomotor" else None, "visuomotor",
-                                    seed=seed)
+                                    perception=perception)
     if first.num_frames < MIN_FRAMES:
         raise InvalidArgument("video", f"has {first.num_frames} frame(s); at least {MIN_FRAMES} (the motion "
                                        "history's memory) are needed")
@@ -220,7 +226,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
     timings["observe"] = time.perf_counter() - started
     observation = observation_from_records(records, first.fps, first.image_size)
     width, height = first.image_size
-    X_WC, K = demonstrator_camera(width, height, spec)
+    X_WC, K = source_camera(source)
     from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
 
     X_WB = default_robot_base()
@@ -238,8 +244,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         q = ssga_result.best
         timings["plan"] = time.perf_counter() - started
         started = time.perf_counter()
-        replay = source.copy() if spec is None else source  # a system belongs to one diagram only
-        second = build_imitation_diagram(replay, model, meshcat, "trajectory", trajectory=q, seed=seed)
+        second = build_imitation_diagram(source, model, meshcat, "trajectory", trajectory=q, perception=perception)
         _observe_and_classify(second, meshcat is not None, progress)
         timings["playback"] = time.perf_counter() - started
     from gest_drake.core.kinematics import forward_kinematics

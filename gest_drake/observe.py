@@ -1,5 +1,7 @@
 """Running the perception diagram over videos: one video, or many takes of a dataset in parallel.
 
+Every function takes a gest_drake.core.perception.PerceptionConfig (the colour model, tracker and
+settings; default: PerceptionConfig()) and reads frames as it goes (a video file is streamed).
 An observation is the dict :func:`gest_drake.diagrams.run_perception` returns (per frame: found,
 centroid, area, theta, histogram, direction; plus fps and image_size). Parallel runs use worker
 processes started with "spawn" and give exactly the serial result: every video is observed with the
@@ -14,40 +16,61 @@ from typing import Sequence
 
 import numpy as np
 
+from gest_drake.core.perception import PerceptionConfig
 from gest_drake.errors import InvalidArgument
 
 
-def observe_frames(frames: np.ndarray, fps: float, seed: int = 0, name: str = "video", hand_config=None) -> dict:
+def observe(source, perception: PerceptionConfig | None = None, seed: int | None = None, keep_mst: bool = False,
+            progress: bool = False) -> dict:
+    """Observes any frame source (gest_drake.sources) or video file with the perception diagram.
+
+    Args:
+        source: a frame source or a video file's path (streamed).
+        perception: the perception settings and tracker (default: PerceptionConfig()).
+        seed: the tracker's seed, in place of ``perception.seed``.
+        keep_mst, progress: see gest_drake.diagrams.run_perception.
+    """
+    from gest_drake.diagrams import build_perception_diagram, run_perception
+
+    return run_perception(build_perception_diagram(source, perception, seed), keep_mst=keep_mst, progress=progress)
+
+
+def observe_frames(frames: np.ndarray, fps: float, seed: int | None = None, name: str = "video", hand_config=None,
+                   perception: PerceptionConfig | None = None) -> dict:
     """Observes in-memory RGB frames (T x H x W x 3 uint8) with the perception diagram (``hand_config``: a
-    gest_drake.core.hand.HandConfig, None for the defaults)."""
-    from gest_drake.diagrams import build_perception_diagram, run_perception
-    from gest_drake.systems.video_source import VideoSource
+    gest_drake.core.hand.HandConfig in place of ``perception.hand``)."""
+    from gest_drake.sources import FrameArray
 
-    return run_perception(build_perception_diagram(VideoSource(frames, fps, name=name), hand_config, seed=seed))
-
-
-def observe_video(path: os.PathLike | str, seed: int = 0, progress: bool = False) -> dict:
-    """Observes a video file (its own frame rate) with the perception diagram."""
-    from gest_drake.diagrams import build_perception_diagram, run_perception
-    from gest_drake.systems.video_source import VideoSource
-
-    return run_perception(build_perception_diagram(VideoSource.from_file(path), seed=seed), progress=progress)
+    perception = perception or PerceptionConfig()
+    if hand_config is not None:
+        perception = perception.replace(hand=hand_config)
+    return observe(FrameArray(frames, fps, name=name), perception, seed)
 
 
-def _observe_job(path: str, seed: int) -> dict:
-    return observe_video(path, seed=seed)
+def observe_video(path: os.PathLike | str, seed: int | None = None, progress: bool = False,
+                  perception: PerceptionConfig | None = None) -> dict:
+    """Observes a video file (streamed, at its own frame rate) with the perception diagram."""
+    from gest_drake.sources import VideoFile
+
+    return observe(VideoFile(path), perception, seed, progress=progress)
 
 
-def observe_videos(paths: Sequence[os.PathLike | str], seed: int = 0, jobs: int = 1, progress: bool = True,
-                   desc: str = "observing") -> list[dict]:
+def _observe_job(path: str, seed: int | None, perception: PerceptionConfig | None) -> dict:
+    return observe_video(path, seed=seed, perception=perception)
+
+
+def observe_videos(paths: Sequence[os.PathLike | str], seed: int | None = None, jobs: int = 1,
+                   progress: bool = True, desc: str = "observing",
+                   perception: PerceptionConfig | None = None) -> list[dict]:
     """Observes several videos, in parallel over ``jobs`` processes; results in the order of ``paths``.
 
-    Every video is observed with tracker seed ``seed``, so the result does not depend on ``jobs`` or on
-    which other videos are in the call.
+    Every video is observed with the same settings (``perception``, tracker seed ``seed`` in place of
+    its own when given), so the result does not depend on ``jobs`` or on which other videos are in the
+    call.
     """
     from gest_drake.parallel import map_in_processes
 
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
-    return map_in_processes(_observe_job, [(str(path), seed) for path in paths], jobs, progress, desc, "video")
-
+    return map_in_processes(_observe_job, [(str(path), seed, perception) for path in paths], jobs, progress, desc,
+                            "video")

@@ -245,15 +245,14 @@ def _plot_fig8(folder: Path, results: dict) -> str:
 def _plot_neurons(folder: Path, results: dict) -> str | None:
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
-    from gest_drake.systems.video_source import VideoSource
     from gest_drake.training import dataset_takes
 
     k = _first_take(results["labels"], 3)
     if k is None:
         return None
     video = dataset_takes(results["dataset"], "validation", gestures_only=False).video_paths()[k]
-    perception = build_perception_diagram(VideoSource.from_file(video), seed=results["seed"])
-    frame = perception.source.num_frames // 2
+    perception = build_perception_diagram(video, seed=results["seed"])
+    frame = perception.num_frames // 2
     seen = observe_frame(perception, frame)
     fields = perception.neurons.fields
     neuron_figure(seen["mst"], fields, folder / "neurons.png", frame_rgb=seen["image"], hand_mask=seen["hand_mask"],

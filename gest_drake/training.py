@@ -60,8 +60,19 @@ def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = 
     return DatasetTakes(dataset, entries)
 
 
+def dataset_perception(dataset: os.PathLike | str):
+    """The default perception config for a dataset's videos: the glove's colour model when it was
+    rendered with a glove (``settings.glove`` in its manifest), else skin."""
+    from gest_drake.core.perception import PerceptionConfig
+    from gest_drake.demonstrator.dataset import read_manifest
+
+    glove = bool(read_manifest(Path(dataset)).get("settings", {}).get("glove", False))
+    return PerceptionConfig(colour="glove" if glove else "skin")
+
+
 def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: str = "default",
-                jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None):
+                jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None,
+                perception=None):
     """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
 
     Args:
@@ -72,6 +83,9 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         seed: seed of the trackers and the SOM.
         progress: progress bars on stderr.
         observations: the training takes' observations, when the caller has them already.
+        perception: gest_drake.core.perception.PerceptionConfig (default: the defaults, with the glove's
+            colour model when the dataset was rendered with a glove); its tracker seed is replaced by
+            ``seed``. Recorded in the model (``info["perception"]``).
 
     Returns:
         (model, observations of the training takes).
@@ -88,13 +102,14 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         if not out.resolve().parent.is_dir():
             raise InvalidArgument("out", f"names a folder inside one that does not exist: {out.parent}")
     takes = dataset_takes(dataset, "train")
+    perception = (perception or dataset_perception(dataset)).with_seed(seed)
     started = time.perf_counter()
     if observations is None:
-        observations = observe_videos(takes.video_paths(), seed=seed, jobs=jobs, progress=progress,
-                                      desc="observing training takes")
+        observations = observe_videos(takes.video_paths(), jobs=jobs, progress=progress,
+                                      desc="observing training takes", perception=perception)
     observed_s = time.perf_counter() - started
     info = dict(dataset=str(Path(dataset).resolve()), train_takes=takes.ids, seed=int(seed),
-                observe_s=round(observed_s, 2))
+                observe_s=round(observed_s, 2), perception=perception.to_json())
     started = time.perf_counter()
     model = GestureModel.fit(observations, takes.joint_angles(), takes.labels, preset=preset, seed=seed, info=info)
     model.info["fit_s"] = round(time.perf_counter() - started, 2)

@@ -1,12 +1,14 @@
-"""Video files as RGB frame arrays (OpenCV), written atomically.
+"""Video files as RGB frames (OpenCV): read whole, streamed frame by frame, written atomically.
 
 Frames are RGB, T x H x W x 3 uint8, as the renderer and Drake's ImageRgba8U hold them; OpenCV's BGR
-order stays inside this module.
+order stays inside this module. :class:`VideoFrames` streams a file: frames are decoded as they are
+asked for and only the last few are kept, so memory does not grow with the video's length.
 """
 
 from __future__ import annotations
 
 import os
+from collections import OrderedDict
 from pathlib import Path
 
 import cv2
@@ -120,3 +122,115 @@ def check_colour_frames(frames: np.ndarray, name: str = "video") -> np.ndarray:
         raise GestDrakeError(f"{name} is greyscale (its red, green and blue channels are equal); "
                              "the hand segmenter needs colour")
     return frames
+
+
+def _colour_sample_is_grey(frames: np.ndarray) -> bool:
+    sample = frames.astype(np.int16)
+    return not np.any(sample[..., 0] != sample[..., 1]) and not np.any(sample[..., 1] != sample[..., 2])
+
+
+def _frame_count(path: Path) -> int:
+    """The number of decodable frames: the count the container declares, checked by seeking to its last
+    frame (cheap), or else counted by grabbing every frame."""
+    capture = cv2.VideoCapture(str(path))
+    try:
+        declared = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+        if declared > 0 and capture.set(cv2.CAP_PROP_POS_FRAMES, declared - 1) and capture.grab() \
+                and not capture.grab():
+            return declared
+    finally:
+        capture.release()
+    capture = cv2.VideoCapture(str(path))
+    try:
+        count = 0
+        while capture.grab():
+            count += 1
+        return count
+    finally:
+        capture.release()
+
+
+class VideoFrames:
+    """The frames of a video file, decoded as they are asked for (RGB, H x W x 3 uint8).
+
+    Frames are decoded in order from the start of the file (the result is that of :func:`read_video`,
+    frame for frame); the last ``buffer`` frames are kept, so asking again for a recent frame costs
+    nothing, and asking for an earlier one reopens the file and decodes up to it. Memory: ``buffer``
+    frames.
+
+    Raises:
+        GestDrakeError: the file is missing, holds no readable frame, is greyscale or too small (the
+            checks of :func:`check_colour_frames`), or (from :meth:`frame`) a frame cannot be decoded.
+    """
+
+    def __init__(self, path: os.PathLike | str, buffer: int = 4):
+        self._capture = None
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise GestDrakeError(f"{self.path} does not exist")
+        self.name = str(path)
+        self._buffer_size = max(1, int(buffer))
+        self._capture = None
+        self._next = 0
+        self._buffer: OrderedDict[int, np.ndarray] = OrderedDict()
+        self.num_frames = _frame_count(self.path)
+        if self.num_frames == 0:
+            raise GestDrakeError(f"{self.path} is not a readable video (truncated or corrupt?); delete it and "
+                                 "write it again")
+        first = self.frame(0)
+        self.height, self.width = first.shape[:2]
+        check_colour_frames(first[None] if not _colour_sample_is_grey(first) else self._sample(), self.name)
+
+    def _sample(self) -> np.ndarray:
+        """The frames :func:`check_colour_frames` samples of a whole video (decoded for the colour check,
+        only when the first frame is grey)."""
+        wanted = set(range(0, self.num_frames, max(1, self.num_frames // 8)))
+        capture = cv2.VideoCapture(str(self.path))
+        sample = []
+        try:
+            for k in range(max(wanted) + 1):
+                ok, frame = capture.read()
+                if not ok:
+                    break
+                if k in wanted:
+                    sample.append(cv2.cvtColor(frame, cv2.COLOR_BGR2RGB))
+        finally:
+            capture.release()
+        return np.stack(sample)
+
+    def reopened(self) -> "VideoFrames":
+        """Another reader of the same file (its own position and buffer)."""
+        other = object.__new__(VideoFrames)
+        other.__dict__.update(self.__dict__, _capture=None, _next=0, _buffer=OrderedDict())
+        return other
+
+    def frame(self, index: int) -> np.ndarray:
+        """Frame ``index`` (0 <= index < num_frames), RGB; do not modify it."""
+        frame = self._buffer.get(index)
+        if frame is not None:
+            return frame
+        if not 0 <= index < self.num_frames:
+            raise IndexError(f"{self.name} has frames 0 to {self.num_frames - 1}, not {index}")
+        if self._capture is None or index < self._next:
+            self.close()
+            self._capture = cv2.VideoCapture(str(self.path))
+            self._next = 0
+        while self._next <= index:
+            ok, bgr = self._capture.read()
+            if not ok:
+                raise GestDrakeError(f"{self.name}: frame {self._next} of {self.num_frames} cannot be decoded "
+                                     "(truncated or corrupt?)")
+            self._buffer[self._next] = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+            if len(self._buffer) > self._buffer_size:
+                self._buffer.popitem(last=False)
+            self._next += 1
+        return self._buffer[index]
+
+    def close(self) -> None:
+        if self._capture is not None:
+            self._capture.release()
+            self._capture = None
+
+    def __del__(self):
+        if getattr(self, "_capture", None) is not None:
+            self._capture.release()

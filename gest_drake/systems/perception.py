@@ -12,6 +12,7 @@ Timing (gest_drake.systems.timing): frame k is on the ``image`` input from t_k =
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -21,7 +22,8 @@ from pydrake.systems.sensors import ImageRgba8U
 from gest_drake.core import flow as flow_core
 from gest_drake.core import mhi as mhi_core
 from gest_drake.core import neurons as neuron_core
-from gest_drake.core.hand import ColourModel, HandConfig, HandObservation, HandTracker, TrackerState
+from gest_drake.core.hand import ColourModel, HandConfig, HandObservation
+from gest_drake.core.tracking import SSGA1Tracker, Tracker, grey_frame
 from gest_drake.systems.timing import HISTORY_OFFSET, SEGMENT_OFFSET
 
 
@@ -53,21 +55,31 @@ class FlowField:
 
 
 @dataclass(frozen=True)
-class _SegmenterMemory:
-    """The tracker's states after frames k-1 and k: each holds its frame's grey image and observation,
-    so the flow's input and the outputs derive from them."""
+class _Taken:
+    """One frame as the segmenter took it: the tracker's state after it, its observation and grey image."""
 
-    previous: TrackerState
-    current: TrackerState
+    tracker: Any
+    observation: HandObservation | None
+    grey: np.ndarray | None
+    count: int  # frames taken so far
+
+
+@dataclass(frozen=True)
+class _SegmenterMemory:
+    """Frames k-1 and k as taken (the flow's input and the outputs derive from them)."""
+
+    previous: _Taken
+    current: _Taken
 
     def __deepcopy__(self, memo) -> "_SegmenterMemory":
         # Drake clones abstract state with copy.deepcopy on every update; nothing here is ever
-        # modified in place (the tracker returns new states), so the copy can share it.
+        # modified in place (trackers return new states), so the copy can share it.
         return self
 
 
 class HandSegmenter(LeafSystem):
-    """HSV colour model + SSGA-1 hand tracking (seed 001, section 2.1).
+    """Hand tracking on each frame through a tracker (gest_drake.core.tracking.Tracker; SSGA-1 with an
+    HSV colour model by default, seed 001 section 2.1).
 
     Input port ``image`` (ImageRgba8U, RGB camera frame). Output ports, all reflecting the last frame
     taken (frame k from t_k + 0.1 / fps), no direct feedthrough:
@@ -75,16 +87,22 @@ class HandSegmenter(LeafSystem):
             no hand is found.
         hand_mask (H x W bool ndarray).
         segmented_frames (:class:`SegmentedFrames`): the last two grey frames and masks, for the flow.
+
+    Args:
+        width, height, fps: the frames' size and rate.
+        config, colour, seed: SSGA-1's settings, when ``tracker`` is None.
+        tracker: the tracker (anything with ``initial_state()`` and ``step(frame_rgb, state)``).
     """
 
     def __init__(self, width: int, height: int, fps: float, config: HandConfig | None = None,
-                 colour: ColourModel | None = None, seed: int = 0):
+                 colour: ColourModel | None = None, seed: int = 0, tracker: Tracker | None = None):
         super().__init__()
         self._size = (int(width), int(height))
-        self._tracker = HandTracker(config, colour, seed)
+        self._tracker = tracker if tracker is not None else SSGA1Tracker(config, colour, seed)
         self._not_found = HandObservation.not_found(height, width)
         empty = self._not_found.mask
-        initial = _SegmenterMemory(self._tracker.initial_state(), self._tracker.initial_state())
+        start = _Taken(self._tracker.initial_state(), None, None, 0)
+        initial = _SegmenterMemory(start, start)
         self._image = self.DeclareAbstractInputPort("image", AbstractValue.Make(ImageRgba8U(width, height)))
         self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
         state_only = {self.abstract_state_ticket(self._memory)}
@@ -97,17 +115,25 @@ class HandSegmenter(LeafSystem):
                                        self._calc_frames, prerequisites_of_calc=state_only)
         self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / fps, SEGMENT_OFFSET / fps, self._segment)
 
+    @property
+    def tracker(self) -> Tracker:
+        return self._tracker
+
     def _segment(self, context, state) -> None:
         image = self._image.Eval(context)
         if (image.width(), image.height()) != self._size:
             raise ValueError(f"hand_segmenter expects {self._size[0]}x{self._size[1]} frames, "
                              f"got {image.width()}x{image.height()}")
-        current = context.get_abstract_state(self._memory).get_value().current
-        _, tracker = self._tracker.step(image.data[:, :, :3], current)
-        state.get_mutable_abstract_state(self._memory).set_value(_SegmenterMemory(current, tracker))
+        memory = context.get_abstract_state(self._memory).get_value()
+        current = memory.current
+        rgb = image.data[:, :, :3]
+        observation, tracker = self._tracker.step(rgb, current.tracker)
+        taken = _Taken(tracker, observation, grey_frame(rgb), current.count + 1)
+        state.get_mutable_abstract_state(self._memory).set_value(
+            _SegmenterMemory(current, taken))
 
-    def _observation_of(self, tracker: TrackerState) -> HandObservation:
-        return tracker.last if tracker.last is not None else self._not_found
+    def _observation_of(self, taken: _Taken) -> HandObservation:
+        return taken.observation if taken.observation is not None else self._not_found
 
     def _observation(self, context) -> HandObservation:
         return self._observation_of(context.get_abstract_state(self._memory).get_value().current)
@@ -122,10 +148,9 @@ class HandSegmenter(LeafSystem):
 
     def _calc_frames(self, context, output) -> None:
         memory = context.get_abstract_state(self._memory).get_value()
-        # A tracker state's previous_grey is the grey image of the frame it has just taken.
-        output.set_value(SegmentedFrames(memory.previous.previous_grey, memory.current.previous_grey,
+        output.set_value(SegmentedFrames(memory.previous.grey, memory.current.grey,
                                          self._observation_of(memory.previous).mask,
-                                         self._observation_of(memory.current).mask, memory.current.frame_index))
+                                         self._observation_of(memory.current).mask, memory.current.count))
 
 
 class AffineFlow(LeafSystem):

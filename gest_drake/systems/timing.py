@@ -11,6 +11,7 @@ ends the simulation at t_last + 0.9 / fps. So after t_k + 0.5 / fps every output
 frame k.
 """
 
+LATCH_OFFSET = 0.05    # a live camera source takes its newest frame (before the segmenter reads it)
 SEGMENT_OFFSET = 0.1   # fraction of the frame period: hand segmenter (and the frames it keeps)
 HISTORY_OFFSET = 0.2   # motion history image
 CLASSIFY_OFFSET = 0.25  # SNN and the gesture classifier's take sums
