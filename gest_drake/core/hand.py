@@ -58,6 +58,7 @@ import cv2
 import numpy as np
 
 from gest_drake.core.camera import pixel_to_image
+from gest_drake.core.face import FaceBox, FaceDetector
 from gest_drake.core.opencv_threads import single_threaded
 from gest_drake.errors import InvalidArgument
 
@@ -148,6 +149,37 @@ class HandConfig:
     # hand, held still while it moves in depth, and the prior boxed it (or its top half, as a face above
     # its neck). Persistent skin still needs acquire_motion_persistent to start a track.
     face_prior: bool = True
+    # --- the person's face by OpenCV's Haar cascades (gest_drake.core.face; ours, issue 14) ---
+    # On a few frames the face is found; it gives the video its skin colour (the default skin model is
+    # calibrated on the face's central pixels), the region left out of the hand search (instead of the
+    # persistent-skin prior above, which stays the fallback while no face is found), and the person's scale
+    # and body: the hand is the end of the arm's skin region away from the body.
+    face_detector: bool = True
+    face_redetect: int = 10  # frames between re-detections near the last face (the box is kept in between)
+    face_retry: int = 20  # frames between searches of the whole frame while no face has been found
+    face_exclude_margin: float = 0.35  # the face box grown by this share of its size per side: hair, ears, neck
+    skin_face_weight: float = 0.7  # weight of the face-fitted skin model, blended with the default prior's
+    # The first detections each calibrate the model and the tables are pooled (their maximum): one frame's
+    # exposure (a webcam still adjusting on the first frame) does not decide the video's skin colour.
+    face_calibrations: int = 3
+    # The hand is the distal end of the arm: the region's point farthest from the body (the face's centre
+    # moved down by body_drop face heights: the chest), and the region within hand_length face widths of
+    # it. A region no longer than distal_extent hand lengths is the hand alone (a mitt, a sleeve to the wrist).
+    distal_hand: bool = True
+    body_drop: float = 2.0
+    hand_length: float = 1.0  # hand (wrist to fingertips) / face box width: ~1 for adults
+    distal_extent: float = 1.3
+    distal_grow: float = 0.3  # colour probability of the pixels that extend the arm region beyond the template
+    distal_motion: float = 0.3  # ... and their motion energy (the curtain or a table the hand passes stays still)
+    # Reach: the hand is no farther from the nearer shoulder (the face's centre moved aside by one face
+    # width and down by shoulder_drop face heights) than an arm's length: skin-coloured furniture beyond it
+    # (a table, a door frame) is left out of the search.
+    reach: float = 3.5  # arm's length, shoulder to fingertips, in face box heights
+    shoulder_drop: float = 1.3
+    # While the face is known, the tracking prior is let go on frames where the tracked box's mean motion
+    # energy is below this and a moving target-colour blob lies beyond the gate: a hand hanging nearly still
+    # (the other hand, swaying with the body) does not keep the track from the arm that gestures.
+    prior_release_motion: float = 0.5
 
 
 def _circular_hue_distance(h: np.ndarray, centre: float) -> np.ndarray:
@@ -240,6 +272,55 @@ class ColourModel:
         p[fg < 1e-7] = 0.0
         return cls(p, "calibrated")
 
+    @classmethod
+    def from_face(cls, frame_rgb: np.ndarray, face, prior: "ColourModel | None" = None,
+                  weight: float = 0.7, highlight_value: int = 230) -> "ColourModel":
+        """Skin model of a video, fitted to the central pixels (cheeks, nose) of a face found in one of its
+        frames and blended with ``prior`` (the default skin model):
+        ``p = weight * p_face + (1 - weight) * p_prior``.
+
+        ``p_face`` is Gaussian in hue around the pixels' circular mean hue (standard deviation 1.5 times
+        theirs, 3 to 10 OpenCV units, widened on dark bins as :meth:`skin` does), over their saturation range
+        (5th to 95th percentile, widened by half) and above 0.6 times their 5th-percentile value; hue is
+        taken from the pixels with saturation and value of 20 or more (on the others it is noise), and so is the
+        saturation range (a face's own highlights would otherwise open it to grey wood and walls). When 5%
+        or more of the face's pixels are over-exposed (value ``highlight_value`` or more), so is a lit hand:
+        the bins of value 224 and up and saturation below the face's 95th percentile (at least 64) get
+        ``p_face`` 0.9 whatever their hue (a near-white pixel's hue is noise).
+
+        Args:
+            frame_rgb: H x W x 3 uint8 RGB frame.
+            face: a ``gest_drake.core.face.FaceBox`` of that frame.
+            prior: model blended in (``ColourModel.skin()`` if None).
+            weight: share of the face-fitted model, in [0, 1].
+
+        Raises:
+            InvalidArgument: if the face's central region is empty or has no chroma to fit.
+        """
+        if not 0.0 <= weight <= 1.0:
+            raise InvalidArgument("weight", f"must be in [0, 1], not {weight}")
+        frame = check_frame(frame_rgb)
+        rows, cols = face.central(*frame.shape[:2])
+        hsv = cv2.cvtColor(np.ascontiguousarray(frame[rows, cols]), cv2.COLOR_RGB2HSV).reshape(-1, 3).astype(float)
+        chroma = hsv[(hsv[:, 1] >= 20) & (hsv[:, 2] >= 20)]
+        if len(chroma) < 4:
+            raise InvalidArgument("face", "has no skin-coloured pixels to fit (its centre is grey or dark)")
+        angle = chroma[:, 0] * (np.pi / 90.0)  # OpenCV hue 0-180 is 0-360 degrees
+        mean = np.arctan2(np.sin(angle).mean(), np.cos(angle).mean())
+        hue_centre = float(np.degrees(mean) / 2.0) % 180.0
+        spread = float(np.sqrt(np.mean(_circular_hue_distance(chroma[:, 0], hue_centre) ** 2)))
+        sat_lo, sat_hi = np.percentile(chroma[:, 1], [5, 95])
+        val_lo = float(np.percentile(hsv[:, 2], 5))
+        h, s, v = cls._bin_centres()
+        sigma = float(np.clip(1.5 * spread, 3.0, 10.0)) + 300.0 / np.maximum(v, 1.0)
+        width = 0.5 * (sat_hi - sat_lo)
+        fitted = np.exp(-0.5 * (_circular_hue_distance(h, hue_centre) / sigma) ** 2)
+        fitted *= (s >= sat_lo - width) & (s <= sat_hi + width) & (v >= 0.6 * val_lo)
+        if np.mean(hsv[:, 2] >= highlight_value) >= 0.05:
+            fitted = np.where((v >= 224) & (s < max(64.0, float(sat_hi))), np.maximum(fitted, 0.9), fitted)
+        prior = prior or cls.skin()
+        return cls(weight * fitted + (1.0 - weight) * prior.table, "face-calibrated")
+
     def backproject_hsv(self, hsv: np.ndarray) -> np.ndarray:
         """Target probability of an OpenCV HSV image (H x W x 3 uint8) as H x W uint8, 255 = 1."""
         # calcBackProject writes the input's depth (uint8): the table is scaled to 0-255.
@@ -317,6 +398,12 @@ class TrackerState:
         best: (10,) the previous frame's best template (zeros before any).
         skin_persistence: running mean of the colour probability (the face prior, see
             ``HandConfig.face_persistence_decay``) at half resolution (None before the first frame).
+        face: the person's face (``gest_drake.core.face.FaceBox``, pixel coordinates) from the cascades,
+            or None while none has been found.
+        face_searched: frame index of the last face search (-1 before any).
+        colour: the skin model calibrated on the face (None until a face is found, or when the tracker's
+            colour is not the default skin model).
+        calibrations: how many face detections the calibrated model pools (see ``HandConfig.face_calibrations``).
     """
 
     population: np.ndarray
@@ -327,6 +414,10 @@ class TrackerState:
     frame_index: int = 0
     best: np.ndarray = field(default_factory=lambda: np.zeros(CHROMOSOME_LENGTH))
     skin_persistence: np.ndarray | None = None
+    face: object | None = None
+    face_searched: int = -1
+    colour: "ColourModel | None" = None
+    calibrations: int = 0
 
 
 def _interpolation(n_angles: int) -> np.ndarray:
@@ -393,6 +484,9 @@ class HandTracker:
             raise InvalidArgument("guide_radius", "must be at least 1 with guide_eps > 0")
         self.colour = colour or ColourModel.skin()
         self.seed = int(seed)
+        # The face calibrates the default skin model only: a glove's or a user's own model stays as given.
+        self._calibrate = colour is None
+        self._face_detector = FaceDetector() if c.face_detector else None
         angles = np.arange(c.n_rays) * 2 * np.pi / c.n_rays
         # Ray directions in pixel coordinates (row axis points down, so y-up angles flip the row sign).
         self._cos, self._sin = np.cos(angles), -np.sin(angles)
@@ -496,14 +590,22 @@ class HandTracker:
             energy = state.motion_energy * np.float32(c.motion_decay)
             np.maximum(energy, cv2.LUT(difference, self._motion_grade), out=energy)
 
+        # 1b. the person's face (Haar cascades) on a few frames; the first one found calibrates the skin model
+        person, face_searched, calibrated, calibrations = self._find_face(frame, state)
+
         # 2. colour
         hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
-        prob8 = self.colour.backproject_hsv(hsv)
-        # 2b. face prior: the face box is no target colour (prob8 is this frame's own array)
+        prob8 = (calibrated or self.colour).backproject_hsv(hsv)
+        # 2b. face prior: the face box is no target colour (prob8 is this frame's own array). The cascades'
+        # face when there is one; otherwise the highest compact blob of persistent skin.
         persistence = self._skin_persistence(prob8, state.skin_persistence)
-        face = self._face_box(persistence, energy, height, width) if c.face_prior else None
         tracking = state.last is not None and state.last.found
-        if face is not None and tracking and _box_holds(face, state.best[:2]):
+        if person is not None:
+            face = person.slices(height, width, c.face_exclude_margin)
+            prob8 &= self._reach_mask(person, height, width)
+        else:
+            face = self._face_box(persistence, energy, height, width) if c.face_prior else None
+        if person is None and face is not None and tracking and _box_holds(face, state.best[:2]):
             # The track is on the persistent blob: a hand pausing at the turn of a gesture (greeting). The
             # face itself is boxed from the first frame, so a track never starts on it.
             face = None
@@ -512,14 +614,18 @@ class HandTracker:
         prob = prob8.astype(np.float32)
         prob *= np.float32(1.0 / 255.0)
 
+        seeds = self._blob_seeds(prob8, energy, geo)
         # fmap = w - eta (1 - p), w = p (still + (1 - still) E) [x prior]
         fmap = energy * np.float32(1 - c.still_weight)
         fmap += np.float32(c.still_weight)
         fmap *= prob
         if tracking:  # Gaussian prior around the previous estimate, applied separably
             inv = -0.5 / (c.track_sigma_frac * height) ** 2
-            fmap *= np.exp(inv * (np.arange(height, dtype=np.float32) - np.float32(state.best[1])) ** 2)[:, None]
-            fmap *= np.exp(inv * (np.arange(width, dtype=np.float32) - np.float32(state.best[0])) ** 2)[None, :]
+            prior_rows = np.exp(inv * (np.arange(height, dtype=np.float32) - np.float32(state.best[1])) ** 2)
+            prior_cols = np.exp(inv * (np.arange(width, dtype=np.float32) - np.float32(state.best[0])) ** 2)
+            if person is None or not self._prior_released(state.best, energy, seeds, height):
+                fmap *= prior_rows[:, None]
+                fmap *= prior_cols[None, :]
         fmap += np.float32(c.eta) * prob
         fmap -= np.float32(c.eta)
         # outside the image: neither target nor other
@@ -530,7 +636,6 @@ class HandTracker:
         pop = state.population.copy()
         if state.previous_grey is None:
             pop = self._random_templates(c.population, width, height, geo, rng)
-        seeds = self._blob_seeds(prob8, energy, geo)
         n_seed = int(round(c.reseed_fraction * c.population))
         if len(seeds) and n_seed:
             pick = seeds[rng.integers(0, len(seeds), n_seed)]
@@ -579,6 +684,9 @@ class HandTracker:
                 settled = persistence[(ys + rows.start) // sub, (xs + cols.start) // sub].mean()
                 needed = c.acquire_motion_persistent if settled >= c.face_persistence else c.acquire_motion
                 found = motion >= needed
+        if found and person is not None and c.distal_hand:
+            mask, rows, cols = self._distal_hand(mask, rows, cols, prob, energy, person)
+            area = int(mask.sum())
         if found:
             m = cv2.moments(mask.view(np.uint8), binaryImage=True)
             centroid = pixel_to_image(cols.start + m["m10"] / m["m00"], rows.start + m["m01"] / m["m00"], width, height)
@@ -588,8 +696,118 @@ class HandTracker:
         else:
             obs = HandObservation.not_found(height, width)
         new_state = TrackerState(pop, fit, grey, energy, obs, int(state.frame_index) + 1,
-                                 best if found else state.best, persistence)
+                                 best if found else state.best, persistence, person, face_searched, calibrated,
+                                 calibrations)
         return obs, new_state
+
+    # ----- the person's face (gest_drake.core.face) -----
+    def _find_face(self, frame: np.ndarray, state: TrackerState) -> tuple[FaceBox | None, int, ColourModel | None, int]:
+        """(face, frame index of the last search, calibrated skin model, calibrations pooled) after this
+        frame: the face is searched for near the last one every ``face_redetect`` frames (the whole frame if
+        it is lost) and in the whole frame every ``face_retry`` frames while none is known; in between the
+        last box is kept."""
+        c = self.config
+        face, searched, calibrated, count = state.face, int(state.face_searched), state.colour, int(state.calibrations)
+        if self._face_detector is None:
+            return None, searched, None, 0
+        index = int(state.frame_index)
+        due = searched < 0 or index - searched >= (c.face_redetect if face is not None else c.face_retry)
+        if not due:
+            return face, searched, calibrated, count
+        found = self._face_detector.detect(frame, near=face)
+        if found is None and face is not None:
+            found = self._face_detector.detect(frame)  # lost near the last box: the whole frame once
+        if found is not None and self._calibrate and count < c.face_calibrations:
+            try:
+                fitted = ColourModel.from_face(frame, found, self.colour, c.skin_face_weight)
+            except InvalidArgument:  # a grey or dark face centre: keep the model so far
+                fitted = None
+            if fitted is not None:
+                calibrated = fitted if calibrated is None else ColourModel(
+                    np.maximum(calibrated.table, fitted.table), fitted.name)
+                count += 1
+        return (found if found is not None else face), index, calibrated, count
+
+    def _prior_released(self, best: np.ndarray, energy: np.ndarray, seeds: np.ndarray, height: int) -> bool:
+        """Whether the tracking prior is let go this frame: the previous best template's box has a mean motion
+        energy below ``prior_release_motion`` while a moving target-colour blob (a re-seeding blob) lies
+        farther from it than the gate."""
+        c = self.config
+        if not len(seeds):
+            return False
+        far = np.hypot(seeds[:, 0] - best[0], seeds[:, 1] - best[1]) > c.gate_frac * height
+        if not far.any():
+            return False
+        radius = float(np.max(best[2:]))
+        r0, r1 = int(max(best[1] - radius, 0)), int(min(best[1] + radius + 1, energy.shape[0]))
+        c0, c1 = int(max(best[0] - radius, 0)), int(min(best[0] + radius + 1, energy.shape[1]))
+        if r1 <= r0 or c1 <= c0:
+            return True
+        return float(energy[r0:r1, c0:c1].mean()) < c.prior_release_motion
+
+    def _reach_mask(self, person: FaceBox, height: int, width: int) -> np.ndarray:
+        """H x W uint8, 255 within ``reach`` face heights of the nearer shoulder, else 0 (cached per box)."""
+        key = (person.left, person.top, person.width, person.height, height, width)
+        cached = getattr(self, "_reach_cache", None)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        c = self.config
+        u, v = person.centre
+        v_shoulder = v + c.shoulder_drop * person.height
+        cols = np.arange(width, dtype=np.float32)
+        # distance to the nearer of the two shoulders (u -/+ one face width), by columns
+        du = np.maximum(np.abs(cols - np.float32(u)) - np.float32(person.width), 0.0)
+        dv = np.arange(height, dtype=np.float32) - np.float32(v_shoulder)
+        inside = (du[None, :] ** 2 + dv[:, None] ** 2) <= np.float32(c.reach * person.height) ** 2
+        mask = inside.astype(np.uint8) * np.uint8(255)
+        self._reach_cache = (key, mask)
+        return mask
+
+    def _distal_hand(self, mask: np.ndarray, rows: slice, cols: slice, prob: np.ndarray, energy: np.ndarray,
+                     person: FaceBox) -> tuple[np.ndarray, slice, slice]:
+        """The hand at the distal end of the arm region that ``mask`` (the window ``[rows, cols]``) lies on.
+
+        The region is the mask plus the moving target-colour pixels (``prob`` of ``distal_grow`` or more,
+        motion ``energy`` of ``distal_motion`` or more) connected to it within 1.5 hand lengths of its point farthest from the body (the template may stop short of the
+        hand, e.g. an over-exposed one). If the region is longer than ``distal_extent`` hand lengths, the hand
+        is its part within one hand length of its farthest point from the body; otherwise the mask is the
+        hand and is returned unchanged."""
+        c = self.config
+        height, width = prob.shape
+        reach = c.hand_length * person.width
+        anchor_u = person.centre[0]
+        anchor_v = person.centre[1] + c.body_drop * person.height
+        ys, xs = np.nonzero(mask)
+        if ys.size == 0:
+            return mask, rows, cols
+        ys = ys + rows.start
+        xs = xs + cols.start
+        k = int(np.argmax((xs - anchor_u) ** 2 + (ys - anchor_v) ** 2))
+        # the window around the far point where the region may extend beyond the template
+        grow = int(np.ceil(1.5 * reach))
+        r0, r1 = max(int(ys[k]) - grow, 0), min(int(ys[k]) + grow + 1, height)
+        c0, c1 = max(int(xs[k]) - grow, 0), min(int(xs[k]) + grow + 1, width)
+        window = ((prob[r0:r1, c0:c1] >= c.distal_grow) & (energy[r0:r1, c0:c1] >= c.distal_motion)).view(np.uint8)
+        inside = (ys >= r0) & (ys < r1) & (xs >= c0) & (xs < c1)
+        window[ys[inside] - r0, xs[inside] - c0] = 1
+        n, labels = cv2.connectedComponents(window, connectivity=8)
+        touched = np.zeros(n, bool)
+        touched[labels[ys[inside] - r0, xs[inside] - c0]] = True
+        touched[0] = False
+        gy, gx = np.nonzero(touched[labels])
+        # the region: the mask outside the window, the connected colour region inside it
+        ry = np.concatenate([ys[~inside], gy + r0])
+        rx = np.concatenate([xs[~inside], gx + c0])
+        k = int(np.argmax((rx - anchor_u) ** 2 + (ry - anchor_v) ** 2))
+        distance2 = (rx - rx[k]) ** 2 + (ry - ry[k]) ** 2
+        if distance2.max() <= (c.distal_extent * reach) ** 2:
+            return mask, rows, cols
+        near = distance2 <= reach ** 2
+        hy, hx = ry[near], rx[near]
+        h0, h1, w0, w1 = int(hy.min()), int(hy.max()) + 1, int(hx.min()), int(hx.max()) + 1
+        hand = np.zeros((h1 - h0, w1 - w0), bool)
+        hand[hy - h0, hx - w0] = True
+        return hand, slice(h0, h1), slice(w0, w1)
 
     # ----- output mask -----
     def _hand_mask(self, genes: np.ndarray, prob: np.ndarray, grey: np.ndarray) -> tuple[np.ndarray, slice, slice]:
