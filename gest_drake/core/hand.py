@@ -154,7 +154,7 @@ class HandConfig:
     # calibrated on the face's central pixels), the region left out of the hand search (instead of the
     # persistent-skin prior above, which stays the fallback while no face is found), and the person's scale
     # and body: the hand is the end of the arm's skin region away from the body.
-    face_detector: bool = True
+    face_detector: bool = True  # (off as well when face_prior is False: a scene without a face)
     face_redetect: int = 10  # frames between re-detections near the last face (the box is kept in between)
     face_retry: int = 20  # frames between searches of the whole frame while no face has been found
     face_exclude_margin: float = 0.35  # the face box grown by this share of its size per side: hair, ears, neck
@@ -486,7 +486,8 @@ class HandTracker:
         self.seed = int(seed)
         # The face calibrates the default skin model only: a glove's or a user's own model stays as given.
         self._calibrate = colour is None
-        self._face_detector = FaceDetector() if c.face_detector else None
+        # face_prior False says the scene has no face (the robot the automated observer watches): no search
+        self._face_detector = FaceDetector() if c.face_detector and c.face_prior else None
         angles = np.arange(c.n_rays) * 2 * np.pi / c.n_rays
         # Ray directions in pixel coordinates (row axis points down, so y-up angles flip the row sign).
         self._cos, self._sin = np.cos(angles), -np.sin(angles)
