@@ -106,17 +106,18 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
     from gest_drake.core import flow as flow_core
     from gest_drake.core import mhi as mhi_core
     from gest_drake.core import neurons as neuron_core
-    from gest_drake.core.hand import HandTracker
     from gest_drake.core.opencv_threads import single_threaded
+    from gest_drake.core.perception import PerceptionConfig
     from gest_drake.diagrams import build_perception_diagram, run_perception
-    from gest_drake.systems.video_source import VideoSource
+    from gest_drake.sources import FrameArray
 
     rows = []
     for width, height in sizes:
         take = _rendered_take(width, height)
         frames, count, size = take.frames, len(take.frames), f"{width}x{height}"
         grey = np.stack([cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY) for frame in frames])
-        tracker = HandTracker()
+        perception = PerceptionConfig()
+        tracker = perception.make_tracker()
         states = [tracker.initial_state()]
         observations = []
         for frame in frames:
@@ -138,9 +139,9 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
             histories.append(mhi_core.mhi_step(histories[-1], response))
 
         def whole_diagram():
-            run_perception(build_perception_diagram(VideoSource(frames, take.spec.fps)))
+            run_perception(build_perception_diagram(FrameArray(frames, take.spec.fps), perception))
 
-        built = build_perception_diagram(VideoSource(frames, take.spec.fps))
+        built = build_perception_diagram(FrameArray(frames, take.spec.fps), perception)
 
         def simulation_only():  # the built diagram played again from a fresh context: per-frame cost
             run_perception(built)
@@ -242,14 +243,14 @@ def bench_imitation() -> list[BenchRow]:
         from gest_drake.video import read_video
 
         from gest_drake.diagrams import build_imitation_diagram, record_frames
-        from gest_drake.systems.video_source import VideoSource
+        from gest_drake.sources import FrameArray
 
         clips = [read_video(v) for v in videos]
         seconds_of_video = sum(len(frames) for frames in clips) / 30.0
 
         def simulate(meshcat):
             for frames in clips:  # the diagram's simulation alone: built, then played over the video
-                built = build_imitation_diagram(VideoSource(frames, 30.0), model, meshcat)
+                built = build_imitation_diagram(FrameArray(frames, 30.0), model, meshcat)
                 port = built.diagram.GetOutputPort("joint_angles")
                 record_frames(built.diagram, built.fps, built.num_frames, {"q": lambda c: port.Eval(c)})
 
@@ -265,6 +266,25 @@ def bench_imitation() -> list[BenchRow]:
     return rows
 
 
+def bench_tracker_real() -> list[BenchRow]:
+    """The hand tracker against the hand annotations of the shared real clips (gest_drake.realclips): found
+    rate, median / 90th-percentile error in hand widths, share within one hand width, frames on the face,
+    per condition and overall, on all visible annotated frames and on those where the hand moves."""
+    from gest_drake.realclips import measure_tracker
+
+    rows = []
+    for group, subsets in measure_tracker().items():
+        for subset, f in subsets.items():
+            label = f"{group}, {subset}"
+            rows += [BenchRow("tracker-real", f"{label}: found", 100 * f.found, "%"),
+                     BenchRow("tracker-real", f"{label}: median error", f.median_error, "hand widths"),
+                     BenchRow("tracker-real", f"{label}: p90 error", f.p90_error, "hand widths"),
+                     BenchRow("tracker-real", f"{label}: within 1 hand width", 100 * f.within_one, "%")]
+            if subset == "all frames":
+                rows.append(BenchRow("tracker-real", f"{label}: frames on the face", f.on_face, "frames"))
+    return rows
+
+
 # Every suite is called with the CLI's --jobs; only the dataset suite runs in parallel, the others
 # measure one core on purpose (per-frame costs).
 SUITES = {
@@ -273,6 +293,7 @@ SUITES = {
     "planning": lambda jobs=None: bench_planning(),
     "imitation": lambda jobs=None: bench_imitation(),
     "dataset": lambda jobs=None: bench_dataset(jobs=jobs),
+    "tracker-real": lambda jobs=None: bench_tracker_real(),  # not a speed: accuracy on the real clips
 }
 
 

@@ -108,6 +108,15 @@ def demonstrator_camera(width: int, height: int, spec=None):
     return camera_pose(spec), intrinsics(spec.width, spec.height, np.deg2rad(spec.fov_y_deg))
 
 
+def source_camera(source):
+    """(X_WC, K) of the camera that filmed a frame source (gest_drake.sources): its own pose and
+    intrinsics where it knows them, else the nominal demonstrator camera at its size."""
+    width, height = source.size
+    X_WC, K = demonstrator_camera(width, height)
+    pose, intrinsics = source.camera_pose, source.intrinsics
+    return (X_WC if pose is None else pose), (K if intrinsics is None else np.asarray(intrinsics, float))
+
+
 def retarget_observation(observation: dict, X_WB: np.ndarray, camera):
     """The observed hand path of an observation (gest_drake.diagrams.run_perception) as end-effector
     targets for the arm based at X_WB, on the rays of ``camera`` = (X_WC RigidTransform, K), the camera
@@ -164,27 +173,15 @@ def _resample(trajectory: np.ndarray, frames: int) -> np.ndarray:
     return np.stack([np.interp(new, old, trajectory[:, j]) for j in range(trajectory.shape[1])], axis=1)
 
 
-def _make_source(video):
-    from gest_drake.demonstrator.take import TakeSpec
-    from gest_drake.systems.video_source import VideoSource
-
-    if isinstance(video, (str, os.PathLike)):
-        return VideoSource.from_file(video), None
-    if isinstance(video, TakeSpec):
-        return video, video
-    if isinstance(video, VideoSource):
-        return video, None
-    raise InvalidArgument("video", f"must be a video file, a VideoSource or a TakeSpec, not {type(video).__name__}")
-
-
 def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | None = None, meshcat=None,
             knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None,
-            observer: bool = False) -> ImitationResult:
+            perception=None, observer: bool = False) -> ImitationResult:
     """Imitates one video with a trained model.
 
     Args:
-        video: a video file, a gest_drake.systems.video_source.VideoSource, or a TakeSpec (the simulated
-            demonstrator as the camera).
+        video: a video file, or any frame source with a frame count (gest_drake.sources: a VideoFile,
+            FrameArray, or DemonstratorCamera(spec): the simulated demonstrator as the camera, whose pose
+            and intrinsics then place the retargeted path).
         model: a gest_drake.model.GestureModel.
         mode: "trajectory" (the default: the automated observer recognises 91-100% of its imitations in the
             README's evaluation, against 4-87% for visuomotor) or "visuomotor" (module doc).
@@ -194,9 +191,12 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
         seed: seed of the tracker and of SSGA-2.
         progress: progress bars on stderr.
         ssga_config: gest_drake.core.ssga.SSGA2Config (default: the paper's settings).
+        perception: gest_drake.core.perception.PerceptionConfig (default: the model's,
+            PerceptionConfig.of_model); its tracker seed is replaced by ``seed``.
         observer: also run the automated observer (gest_drake.scoring.observe_imitation): the imitation
-            rendered by the take's camera (a TakeSpec's, or the nominal demonstrator camera and room at the
-            video's size and rate), observed and classified by ``model``.
+            rendered by the source's camera (the simulated demonstrator's, or the nominal demonstrator
+            camera and room at the video's size and rate), observed with ``perception`` and classified by
+            ``model``.
 
     Returns:
         An :class:`ImitationResult`.
@@ -207,19 +207,24 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
 
     if mode not in MODES:
         raise InvalidArgument("mode", f"must be one of {', '.join(MODES)}, not {mode!r}")
-    source, spec = _make_source(video)
+    from gest_drake.core.perception import PerceptionConfig
+    from gest_drake.sources import as_frame_source
+
+    source = as_frame_source(video)
+    if source.num_frames is None:
+        raise InvalidArgument("video", f"{source.name} has no end (a live camera): use gest_drake.live.imitate_live")
+    perception = (perception or PerceptionConfig.of_model(model)).with_seed(seed)
     if html is not None:
+        from gest_drake.store import check_output_file
+
         html = Path(html)
-        if html.suffix.lower() not in (".html", ".htm"):
-            raise InvalidArgument("html", f"must name an .html file, not {str(html)!r}")
-        if not html.resolve().parent.is_dir():
-            raise InvalidArgument("html", f"names a folder that does not exist: {html.parent}")
+        check_output_file(html, "html", (".html", ".htm"))
         if meshcat is None:
             meshcat = new_meshcat()
     timings = {}
     started = time.perf_counter()
     first = build_imitation_diagram(source, model, meshcat if mode == "visuomotor" else None, "visuomotor",
-                                    seed=seed)
+                                    perception=perception)
     if first.num_frames < MIN_FRAMES:
         raise InvalidArgument("video", f"has {first.num_frames} frame(s); at least {MIN_FRAMES} (the motion "
                                        "history's memory) are needed")
@@ -227,7 +232,7 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
     timings["observe"] = time.perf_counter() - started
     observation = observation_from_records(records, first.fps, first.image_size)
     width, height = first.image_size
-    X_WC, K = demonstrator_camera(width, height, spec)
+    X_WC, K = source_camera(source)
     from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
 
     X_WB = default_robot_base()
@@ -245,8 +250,7 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
         q = ssga_result.best
         timings["plan"] = time.perf_counter() - started
         started = time.perf_counter()
-        replay = source.copy() if spec is None else source  # a system belongs to one diagram only
-        second = build_imitation_diagram(replay, model, meshcat, "trajectory", trajectory=q, seed=seed)
+        second = build_imitation_diagram(source, model, meshcat, "trajectory", trajectory=q, perception=perception)
         _observe_and_classify(second, meshcat is not None, progress)
         timings["playback"] = time.perf_counter() - started
     from gest_drake.core.kinematics import forward_kinematics
@@ -258,15 +262,15 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
     observer_gesture = None
     if observer:
         started = time.perf_counter()
-        shown_to = spec if spec is not None else nominal_take_spec(width, height, first.fps)
-        observer_gesture = observe_imitation(shown_to, q, [model], seed)[0]
+        shown_to = getattr(source, "spec", None) or nominal_take_spec(width, height, first.fps)
+        observer_gesture = observe_imitation(shown_to, q, [model], perception)[0]
         timings["observer"] = time.perf_counter() - started
     written, page = None, None
     if meshcat is not None:
         from gest_drake.core.kinematics import forward_kinematics_frames
 
         page = _record_scene(meshcat, X_WC, forward_kinematics_frames(chain, q), retargeted.targets_world, end_effector,
-                             GESTURE_NAMES.get(gesture, "unidentified"), mode, _video_name(video),
+                             GESTURE_NAMES.get(gesture, "unidentified"), mode, _video_name(video, source),
                              score_lines(GESTURE_NAMES.get(gesture, "unidentified"), indicator, observer_gesture))
         if html is not None:
             write_html(meshcat, html, page)
@@ -346,9 +350,9 @@ def plan_trajectory(targets: np.ndarray, grnn_q: np.ndarray, chain, node: int, g
         view = functools.partial(forward_kinematics, chain)
     bar = None
     if progress:
-        from tqdm import tqdm
+        from gest_drake.progress import progress_bar
 
-        bar = tqdm(total=1, desc="SSGA-2", unit="eval", leave=False)
+        bar = progress_bar(total=1, desc="SSGA-2", unit="eval", leave=False)
 
     def report(done, total, best):
         if bar is not None:  # update() redraws at most every mininterval; SSGA-2 reports every step
@@ -380,15 +384,11 @@ def new_meshcat():
     return meshcat
 
 
-def _video_name(video) -> str:
-    """How the page names what was imitated: a file's name, a take's id, a source's name."""
+def _video_name(video, source) -> str:
+    """How the page names what was imitated: a file's name, else the frame source's name."""
     if isinstance(video, (str, os.PathLike)):
         return Path(video).name
-    take_id = getattr(video, "take_id", None)
-    if take_id is not None:
-        return f"take {take_id}"
-    name = video.get_name() if hasattr(video, "get_name") else ""
-    return Path(name).name if name else "video"
+    return Path(str(source.name)).name or "video"
 
 
 def score_lines(gesture_name: str, indicator: float | None, observer_gesture: int | None) -> tuple[str, ...]:

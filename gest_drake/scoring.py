@@ -58,14 +58,20 @@ def imitation_indicator(gesture: int, chain, q: np.ndarray, camera, width: int, 
     return indicator_score(gesture, path, size, fps)
 
 
-def observe_imitation(spec, trajectory: np.ndarray, models, seed: int = 0) -> list[int]:
+def observe_imitation(spec, trajectory: np.ndarray, models, perception=None) -> list[int]:
     """The automated observer's verdicts: the imitation ``trajectory`` (T x 6) rendered by TakeSpec
-    ``spec``'s camera in its room, observed, classified by each of ``models`` (GestureModel); 0 is
-    unidentified."""
-    from gest_drake.core.hand import HandConfig
+    ``spec``'s camera in its room, observed with ``perception`` (a gest_drake.core.perception
+    PerceptionConfig, default the people's; its face prior is turned off here: the robot has no face),
+    classified by each of ``models`` (GestureModel); 0 is unidentified."""
+    import dataclasses
+
+    from gest_drake.core.perception import PerceptionConfig
     from gest_drake.demonstrator.robot_scene import render_imitation
     from gest_drake.observe import observe_frames
 
+    perception = perception or PerceptionConfig()
     rendered = render_imitation(spec, trajectory)
-    observation = observe_frames(rendered.frames, spec.fps, seed=seed, hand_config=HandConfig(face_prior=False))
+    observation = observe_frames(rendered.frames, spec.fps, name=f"imitation of {spec.take_id}",
+                                 perception=perception.replace(hand=dataclasses.replace(perception.hand,
+                                                                                        face_prior=False)))
     return [int(model.classify(observation).gesture) for model in models]

@@ -1,4 +1,5 @@
-"""Shared fixtures: one tiny rendered dataset per test session (rendering is the slow part)."""
+"""Shared fixtures: one tiny rendered dataset per test session (rendering is the slow part), and where
+the real clips are."""
 
 from __future__ import annotations
 
@@ -7,6 +8,23 @@ import shutil
 from pathlib import Path
 
 import pytest
+
+# The real labelled clips (folders dynamic-gestures/, more-people/): the folder this variable names, else
+# ../shared/data/real beside the checkout. Tests that need them skip, saying where they looked.
+REAL_DATA_ENV = "GEST_DRAKE_REAL_DATA"
+
+
+def real_data_root() -> Path:
+    """The folder of the real clips: $GEST_DRAKE_REAL_DATA, or ../shared/data/real beside the checkout."""
+    from gest_drake.realclips import real_data_dir  # the one definition, shared with `bench tracker-real`
+
+    return real_data_dir()
+
+
+def real_data_missing(relative: str) -> str:
+    """The skip reason when ``relative`` (e.g. "dynamic-gestures") is not under :func:`real_data_root`."""
+    return (f"real clips not found at {real_data_root() / relative} (set {REAL_DATA_ENV} to the folder "
+            "holding dynamic-gestures/)")
 
 # Five takes (one per gesture and one random) at a small size: a few seconds to render.
 TINY = dict(per_gesture=1, train_per_gesture=1, random=1, size=(64, 48))

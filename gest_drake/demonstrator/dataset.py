@@ -25,10 +25,13 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
-from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
+from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE
+from gest_drake.demonstrator.take import (DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_negative_take, sample_take,
+                                          take_seed)
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.parallel import map_in_processes
-from gest_drake.store import is_temp_path, load_npz, read_json_object, save_npz_atomic, write_json_atomic
+from gest_drake.parallel import available_memory_bytes, map_in_processes
+from gest_drake.store import (load_npz, prepare_output_folder, read_json_object, remove_stale_temps, save_npz_atomic,
+                              write_json_atomic)
 from gest_drake.video import DEFAULT_CODEC, read_video, write_video
 
 FORMAT = "gest-drake-dataset"
@@ -38,8 +41,10 @@ PREVIEW = "preview.png"  # gest_drake.demonstrator.preview: a contact sheet of t
 VIDEO_DIR = "videos"
 TRUTH_DIR = "truth"
 VIDEO_EXTENSION = ".avi"
-PAPER_PER_GESTURE = 35  # seed 000, section 2: 35 videos per gesture ...
-PAPER_TRAIN_PER_GESTURE = 12  # ... of which 12 for training and 23 for validation
+# The bounds of the settings live in gest_drake.bounds (light enough for the command line to check
+# them while parsing); they are re-exported here.
+from gest_drake.bounds import (FPS_RANGE, MAX_SIZE, MAX_TAKES, MIN_SIZE, PAPER_PER_GESTURE,  # noqa: E402
+                               PAPER_TRAIN_PER_GESTURE, RENDER_BYTES_PER_PIXEL, parse_size)
 
 
 @dataclass(frozen=True)
@@ -55,6 +60,11 @@ class DatasetSettings:
         fps: frame rate.
         glove: the demonstrator wears a blue glove (seed 001) instead of showing bare skin.
         codec: FourCC of the videos.
+        realism: the takes look like webcam footage (gest_drake.demonstrator.webcam).
+        mixed_format: each take draws its size (160x120 to 640x480) and frame rate (15-30 fps) in
+            place of width, height and fps (with realism only).
+        negatives: takes of motions that are none of the gestures (gest_drake.demonstrator.negatives),
+            gesture "none" (label 0), the kinds in turn; the same share of them as of the gestures trains.
     """
 
     per_gesture: int = PAPER_PER_GESTURE
@@ -66,10 +76,23 @@ class DatasetSettings:
     fps: float = DEFAULT_FPS
     glove: bool = False
     codec: str = DEFAULT_CODEC
+    realism: bool = False
+    mixed_format: bool = False
+    negatives: int = 0
 
     def to_json(self) -> dict:
-        """The settings as the manifest stores them."""
-        return asdict(self)
+        """The settings as the manifest stores them (the options added since version 1 only when set,
+        so a default dataset's manifest is what it always was)."""
+        data = asdict(self)
+        for key in ("realism", "mixed_format", "negatives"):
+            if not data[key]:
+                del data[key]
+        return data
+
+    @property
+    def negatives_train(self) -> int:
+        """How many of the negatives (the first ones) are for training."""
+        return self.negatives * self.train_per_gesture // self.per_gesture
 
 
 @dataclass(frozen=True)
@@ -91,84 +114,99 @@ class DatasetSummary:
     out_dir: Path
 
 
-def parse_size(size) -> tuple[int, int]:
-    """Reads a video size given as ``"WIDTHxHEIGHT"`` or as a (width, height) pair of positive ints.
-
-    Raises:
-        InvalidArgument: for anything else (``"0x0"``, ``"abc"``, ``(160,)``, ...).
-    """
-    problem = f"must be WIDTHxHEIGHT in pixels with both positive, such as 160x120, not {size!r}"
-    if isinstance(size, str):
-        parts = size.lower().split("x")
-        if len(parts) != 2 or not all(part.strip().isdigit() for part in parts):
-            raise InvalidArgument("size", problem)
-        width, height = (int(part) for part in parts)
-    else:
-        try:
-            width, height = size
-        except (TypeError, ValueError):
-            raise InvalidArgument("size", problem) from None
-        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (width, height)):
-            raise InvalidArgument("size", problem)
-    if width < 1 or height < 1:
-        raise InvalidArgument("size", problem)
-    return int(width), int(height)
-
-
-def _check_count(name: str, value, minimum: int) -> int:
+def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InvalidArgument(name, f"must be a whole number, not {value!r}")
     if value < minimum:
         raise InvalidArgument(name, f"must be at least {minimum}, not {value}")
+    if maximum is not None and value > maximum:
+        raise InvalidArgument(name, f"must be at most {maximum}, not {value}")
     return int(value)
+
+
+def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
+    """Refuses a dataset whose longest ``jobs`` takes, rendered at once, would not fit in memory.
+
+    Returns:
+        The estimated peak in bytes.
+
+    Raises:
+        InvalidArgument: naming --size (and --fps, --jobs), the estimate and what is available.
+    """
+    if not takes:
+        return 0
+    # Takes may differ in size and rate (mixed_format): the jobs largest ones at once, pixels x frames.
+    largest = sorted(takes, key=lambda spec: spec.num_frames * spec.width * spec.height, reverse=True)[:jobs]
+    needed = sum(spec.num_frames * spec.width * spec.height for spec in largest) * RENDER_BYTES_PER_PIXEL
+    available = available_memory_bytes()
+    if available is not None and needed > 0.8 * available:
+        spec = largest[0]
+        raise InvalidArgument("size", f"{spec.width}x{spec.height} at {spec.fps:g} fps needs about "
+                                      f"{needed / 2**30:.1f} GiB to render {len(largest)} take(s) at once "
+                                      f"(--jobs {jobs}; the largest has {spec.num_frames} frames), and "
+                                      f"{available / 2**30:.1f} GiB are available: lower --size, --fps or --jobs")
+    return needed
 
 
 def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
                   random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
-                  glove: bool = False, codec: str = DEFAULT_CODEC) -> DatasetSettings:
+                  glove: bool = False, codec: str = DEFAULT_CODEC, realism: bool = False,
+                  mixed_format: bool = False, negatives: int = 0) -> DatasetSettings:
     """Validates the arguments of :func:`plan_dataset` / :func:`write_dataset`.
 
     Raises:
         InvalidArgument: naming the first bad argument.
     """
-    per_gesture = _check_count("per_gesture", per_gesture, 1)
-    train_per_gesture = _check_count("train_per_gesture", train_per_gesture, 0)
+    per_gesture = _check_count("per_gesture", per_gesture, 1, MAX_TAKES)
+    train_per_gesture = _check_count("train_per_gesture", train_per_gesture, 0, MAX_TAKES)
     if train_per_gesture > per_gesture:
         raise InvalidArgument("train_per_gesture",
                               f"({train_per_gesture}) must not exceed the takes per gesture ({per_gesture})")
-    random = _check_count("random", random, 0)
-    seed = _check_count("seed", seed, 0)
+    random = _check_count("random", random, 0, MAX_TAKES)
+    seed = _check_count("seed", seed, 0, 2**32 - 1)
     width, height = parse_size(size)
     try:
         fps = float(fps)
     except (TypeError, ValueError):
         raise InvalidArgument("fps", f"must be a number of frames per second, not {fps!r}") from None
-    if not (math.isfinite(fps) and fps > 0):
-        raise InvalidArgument("fps", f"must be a positive number of frames per second, not {fps:g}")
+    if not (math.isfinite(fps) and FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        raise InvalidArgument("fps", f"must be from {FPS_RANGE[0]:g} to {FPS_RANGE[1]:g} frames per second, "
+                                     f"not {fps:g}")
     if not (isinstance(codec, str) and len(codec) == 4):
         raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
-    return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec)
+    negatives = _check_count("negatives", negatives, 0, MAX_TAKES)
+    if mixed_format and not realism:
+        raise InvalidArgument("mixed_format", "needs realism (the webcam look): use both")
+    return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec,
+                           bool(realism), bool(mixed_format), negatives)
 
 
 def plan_takes(settings: DatasetSettings) -> list[TakeSpec]:
-    """The takes of a dataset with ``settings``, in manifest order (gestures 1-4, then random)."""
+    """The takes of a dataset with ``settings``, in manifest order (gestures 1-4, random, negatives)."""
     takes = []
+    look = dict(realism=settings.realism, mixed_format=settings.mixed_format)
     for gesture in GESTURE_NAMES:
         for index in range(settings.per_gesture):
             split = "train" if index < settings.train_per_gesture else "validation"
             takes.append(sample_take(f"g{gesture}_{index:03d}", gesture, split,
                                      take_seed(settings.seed, gesture, index), settings.width,
-                                     settings.height, settings.fps, settings.glove))
+                                     settings.height, settings.fps, settings.glove, **look))
     for index in range(settings.random):
         takes.append(sample_take(f"random_{index:03d}", RANDOM, "validation",
                                  take_seed(settings.seed, RANDOM, index), settings.width, settings.height,
-                                 settings.fps, settings.glove))
+                                 settings.fps, settings.glove, **look))
+    for index in range(settings.negatives):
+        split = "train" if index < settings.negatives_train else "validation"
+        takes.append(sample_negative_take(f"none_{index:03d}", NEGATIVE_KINDS[index % len(NEGATIVE_KINDS)], split,
+                                          take_seed(settings.seed, NONE, index), settings.width, settings.height,
+                                          settings.fps, settings.glove, **look))
     return takes
 
 
 def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
                  random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
-                 glove: bool = False) -> list[TakeSpec]:
+                 glove: bool = False, realism: bool = False, mixed_format: bool = False,
+                 negatives: int = 0) -> list[TakeSpec]:
     """The takes of a dataset, without rendering anything.
 
     Take ``i`` of gesture ``g`` is named ``g{g}_{i:03d}``, is for training when ``i <
@@ -183,6 +221,9 @@ def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = 
         size: (width, height) in pixels, or "WIDTHxHEIGHT".
         fps: frame rate.
         glove: blue glove instead of bare skin.
+        realism: takes that look like webcam footage (gest_drake.demonstrator.webcam).
+        mixed_format: with realism, each take draws its size and frame rate.
+        negatives: takes of motions that are none of the gestures, named ``none_{i:03d}``.
 
     Returns:
         One :class:`TakeSpec` per take.
@@ -190,7 +231,8 @@ def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = 
     Raises:
         InvalidArgument: for a bad argument.
     """
-    return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove))
+    return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove,
+                                    realism=realism, mixed_format=mixed_format, negatives=negatives))
 
 
 def _video_name(take_id: str) -> str:
@@ -241,25 +283,6 @@ def _as_json(obj) -> dict:
     return json.loads(json.dumps(obj))
 
 
-def _check_output_folder(out_dir: Path) -> None:
-    """Fails, before anything is written, if ``out_dir`` cannot be (or become) a writable folder."""
-    if out_dir.exists():
-        if not out_dir.is_dir():
-            raise InvalidArgument("out_dir", f"{out_dir} is a file, not a folder")
-        if not os.access(out_dir, os.W_OK | os.X_OK):
-            raise InvalidArgument("out_dir", f"{out_dir} is not writable")
-        return
-    # The nearest existing ancestor decides whether the folder can be created. Root bypasses
-    # permission bits, but not an ancestor that is a file.
-    ancestor = out_dir.absolute().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise InvalidArgument("out_dir", f"{out_dir} cannot be created: {ancestor} is a file, not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InvalidArgument("out_dir", f"{out_dir} cannot be created: {ancestor} is not writable")
-
-
 def _check_existing_dataset(out_dir: Path, expected: dict) -> None:
     """Fails if ``out_dir`` already holds a different dataset (other settings or other takes)."""
     if not (out_dir / MANIFEST).exists():
@@ -278,23 +301,6 @@ def _check_existing_dataset(out_dir: Path, expected: dict) -> None:
     if existing["takes"] != expected["takes"]:
         raise GestDrakeError(f"{out_dir} holds a dataset with the same settings but different takes "
                              "(made by another version of gest-drake?); pick another folder, or delete that one")
-
-
-def _remove_stale_temp_files(out_dir: Path) -> None:
-    """Deletes temporary files left by interrupted runs whose process is gone (never a live writer's)."""
-    for folder in (out_dir / VIDEO_DIR, out_dir / TRUTH_DIR, out_dir):
-        if not folder.is_dir():
-            continue
-        for path in folder.iterdir():
-            if not is_temp_path(path):
-                continue
-            try:
-                pid = int(path.name.split(".tmp-", 1)[1].split("-", 1)[0])
-                os.kill(pid, 0)  # raises if no such process
-            except ProcessLookupError:
-                path.unlink(missing_ok=True)
-            except (ValueError, IndexError, PermissionError, OSError):
-                continue  # not ours, or a process we cannot see: leave it
 
 
 def write_take(spec_json: dict, out_dir: str, codec: str = DEFAULT_CODEC) -> str:
@@ -333,7 +339,8 @@ def _render_all(todo: list[TakeSpec], out_dir: Path, codec: str, jobs: int, prog
 def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTURE,
                   train_per_gesture: int = PAPER_TRAIN_PER_GESTURE, random: int = 0, seed: int = 0,
                   size=DEFAULT_SIZE, fps: float = DEFAULT_FPS, jobs: int = 1, glove: bool = False,
-                  progress: bool = True, codec: str = DEFAULT_CODEC) -> DatasetSummary:
+                  progress: bool = True, codec: str = DEFAULT_CODEC, realism: bool = False,
+                  mixed_format: bool = False, negatives: int = 0) -> DatasetSummary:
     """Renders a dataset of simulated demonstrations into ``out_dir``, or completes an interrupted one.
 
     All arguments are checked before anything is written. Takes that are complete already are
@@ -341,7 +348,8 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
 
     Args:
         out_dir: the dataset folder; created if missing.
-        per_gesture, train_per_gesture, random, seed, size, fps, glove: see :func:`plan_dataset`.
+        per_gesture, train_per_gesture, random, seed, size, fps, glove, realism, mixed_format, negatives:
+            see :func:`plan_dataset`.
         jobs: worker processes rendering takes in parallel (the result does not depend on it).
         progress: show a progress bar on stderr.
         codec: FourCC of the videos.
@@ -354,17 +362,19 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
         GestDrakeError: if ``out_dir`` holds a dataset with other settings.
     """
     started = time.perf_counter()
-    settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec)
+    settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec, realism,
+                             mixed_format, negatives)
     jobs = _check_count("jobs", jobs, 1)
-    out_dir = Path(out_dir)
-    _check_output_folder(out_dir)
     takes = plan_takes(settings)
+    check_render_memory(takes, jobs)
+    out_dir = prepare_output_folder(out_dir, "dataset", argument="out_dir")
     manifest = _manifest(settings, takes, complete=False)
     _check_existing_dataset(out_dir, manifest)
 
     for folder in (out_dir, out_dir / VIDEO_DIR, out_dir / TRUTH_DIR):
         folder.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temp_files(out_dir)
+    for folder in (out_dir / VIDEO_DIR, out_dir / TRUTH_DIR):  # prepare_output_folder did out_dir's own
+        remove_stale_temps(folder)
     todo = [spec for spec in takes if not is_take_complete(out_dir, spec.take_id)]
     if todo:
         # Written first, so that the takes of a run in progress (or interrupted) are discoverable.
@@ -401,7 +411,31 @@ def read_manifest(dataset_dir: os.PathLike | str) -> dict:
                              "upgrade gest-drake")
     if not isinstance(manifest.get("takes"), list) or not isinstance(manifest.get("settings"), dict):
         raise GestDrakeError(f"{path} is corrupt (no takes or settings)")
+    _check_take_paths(Path(dataset_dir), path, manifest["takes"])
     return manifest
+
+
+def _check_take_paths(dataset_dir: Path, manifest_path: Path, takes: list) -> None:
+    """Refuses a manifest whose take files leave the dataset folder: it is trusted only inside it.
+
+    Each take's ``video`` and ``truth`` must be relative paths without "..", and must stay inside the
+    folder once symlinks are followed.
+    """
+    root = Path(os.path.realpath(dataset_dir))
+    for entry in takes:
+        if not isinstance(entry, dict) or not isinstance(entry.get("id"), str):
+            raise GestDrakeError(f"{manifest_path} is corrupt (a take without an id)")
+        for field in ("video", "truth"):
+            name = entry.get(field)
+            if not isinstance(name, str) or not name:
+                raise GestDrakeError(f"{manifest_path} is corrupt (take {entry['id']} has no {field} path)")
+            relative = Path(name)
+            inside = not relative.is_absolute() and ".." not in relative.parts and "\\" not in name
+            if inside:
+                inside = Path(os.path.realpath(root / relative)).is_relative_to(root)
+            if not inside:
+                raise GestDrakeError(f"{manifest_path}: take {entry['id']}'s {field} path {name!r} leaves the "
+                                     "dataset folder; a manifest may only name files inside it")
 
 
 def load_take(dataset_dir: os.PathLike | str, take_id: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
