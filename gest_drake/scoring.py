@@ -70,7 +70,7 @@ def observe_imitation(spec, trajectory: np.ndarray, models, perception=None) -> 
     from gest_drake.observe import observe_frames
 
     perception = perception or PerceptionConfig()
-    rendered = render_imitation(spec, trajectory)
+    rendered = render_imitation(spec, trajectory, truth=False)
     observation = observe_frames(rendered.frames, spec.fps, name=f"imitation of {spec.take_id}",
                                  perception=perception.replace(hand=dataclasses.replace(perception.hand,
                                                                                         face_prior=False)))

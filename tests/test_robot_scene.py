@@ -181,3 +181,11 @@ def test_bad_spec_and_base_pose_raise_invalid_argument():
         render_imitation({"take_id": "x"}, np.zeros((2, 6)))
     with pytest.raises(InvalidArgument, match="X_WB"):
         render_imitation(spec_of(1), np.zeros((2, 6)), X_WB=np.ones((4, 4)))
+
+
+def test_colour_only_rendering_gives_the_same_frames(rotating):
+    """The automated observer renders the colour frames alone (truth=False): bit for bit the frames of
+    the full rendering, sensor noise included."""
+    alone = render_imitation(rotating.spec, gesture_trajectory(rotating.spec, 45), truth=False)
+    np.testing.assert_array_equal(alone.frames, rotating.frames)
+    assert alone.truth == {}

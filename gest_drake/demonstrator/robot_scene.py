@@ -233,13 +233,16 @@ def imitation_kinematic_truth(spec: TakeSpec, trajectory, X_WB=None, built: Robo
     )
 
 
-def render_imitation(spec: TakeSpec, trajectory, X_WB=None) -> RenderedTake:
+def render_imitation(spec: TakeSpec, trajectory, X_WB=None, truth: bool = True) -> RenderedTake:
     """Renders the imitator playing ``trajectory`` (one configuration per frame) as ``spec``'s camera sees it.
 
     Args:
         spec: the take imitated (camera, room, lights, sensor noise, hand colour).
         trajectory: (T, 6) joint angles, radians, JOINT_NAMES order; T frames are rendered.
         X_WB: the robot's base pose; None: at the demonstrator's right shoulder.
+        truth: also render the label images and compute the truth; False: the colour frames alone (the
+            automated observer's input; the label renders cost half as much again as the colour ones),
+            truth then empty.
 
     Returns:
         A RenderedTake: frames (T x H x W x 3 uint8 RGB with sensor noise) and truth: the arrays of
@@ -248,6 +251,14 @@ def render_imitation(spec: TakeSpec, trajectory, X_WB=None) -> RenderedTake:
         (T bool: not occluded and not cut by the image border).
     """
     built = build_robot_camera_diagram(spec, trajectory, X_WB)
+    if not truth:
+        context = built.diagram.CreateDefaultContext()
+        colour = built.diagram.GetOutputPort("color_image")
+        frames = np.empty((len(built.times), spec.height, spec.width, 3), np.uint8)
+        for k, t in enumerate(built.times):
+            context.SetTime(float(t))
+            frames[k] = colour.Eval(context).data[:, :, :3]
+        return RenderedTake(spec, frames, {})
     frames, hand = render_frames(built.diagram, built.times, spec.height, spec.width)
     truth = imitation_kinematic_truth(spec, None, built=built)
     truth.update(hand)
