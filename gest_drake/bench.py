@@ -56,6 +56,32 @@ def bench_render(sizes=((160, 120), (320, 240)), frames: int = 60) -> list[Bench
         seconds = _best_of(render_all, 3)
         rows.append(BenchRow("render", f"demonstrator frame {width}x{height} (colour+noise, labels)",
                              1000 * seconds / frames, "ms/frame"))
+    rows += bench_render_realistic(frames=frames)
+    return rows
+
+
+def bench_render_realistic(sizes=((320, 240), (640, 480)), frames: int = 60) -> list[BenchRow]:
+    """Milliseconds per frame of a realistic take (``dataset --realism``: room, open hand, motion blur's
+    sub-frames, the webcam pipeline, the label images), as ``render_take`` computes them: a greeting take
+    whose hand moves fast enough for the motion blur to render sub-frames (their mean count is in the row)."""
+    import dataclasses
+
+    from gest_drake.demonstrator.scene import build_demonstrator_diagram
+    from gest_drake.demonstrator.take import sample_take, take_seed
+    from gest_drake.demonstrator.webcam import blur_sample_counts, render_realistic_frames
+
+    rows = []
+    for width, height in sizes:
+        spec = sample_take("bench", 1, "train", take_seed(0, 1, 0), width, height, 30.0, realism=True)
+        spec = dataclasses.replace(spec, motion=dataclasses.replace(
+            spec.motion, cycles=spec.motion.frequency_hz * frames / spec.fps))
+        built = build_demonstrator_diagram(spec)
+        render_realistic_frames(built, spec)  # warm up the renderer
+        seconds = _best_of(lambda: render_realistic_frames(built, spec), 3)
+        samples = blur_sample_counts(built, spec).mean()
+        rows.append(BenchRow("render", f"realistic take frame {width}x{height} (motion blur: {samples:.1f} "
+                             "sub-frames, webcam, labels)",
+                             1000 * seconds / spec.num_frames, "ms/frame"))
     return rows
 
 

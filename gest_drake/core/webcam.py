@@ -28,7 +28,10 @@ class WebcamLook:
         gamma: the tone curve's exponent from linear light to the output (about 1 / 2.2).
         contrast: S-curve strength around mid-grey (0: none).
         saturation: colour saturation factor (1: unchanged; webcams often wash colours out).
-        vignetting: relative darkening at the image corners.
+        vignetting: relative darkening at the image corners (in linear light), around ``light_centre``.
+        light_centre: where the image is brightest, as a share of the half width and height from the
+            centre (x right, y down): uneven room light and lens falloff together.
+        black_level: the level black is lifted to (0-255): webcams lift the shadows.
         lens_blur_px: Gaussian sigma of the lens softness, pixels at 320 px of width (scaled with width).
         shot_noise: shot-noise strength: sigma^2 = shot_noise * level + read_noise^2 (grey levels).
         read_noise: read noise, grey levels.
@@ -43,6 +46,8 @@ class WebcamLook:
     contrast: float = 0.0
     saturation: float = 1.0
     vignetting: float = 0.0
+    light_centre: tuple = (0.0, 0.0)
+    black_level: float = 0.0
     lens_blur_px: float = 0.0
     shot_noise: float = 0.0
     read_noise: float = 0.0
@@ -53,6 +58,7 @@ class WebcamLook:
     def to_json(self) -> dict:
         return dict(exposure_ev=self.exposure_ev, white_balance=list(self.white_balance), gamma=self.gamma,
                     contrast=self.contrast, saturation=self.saturation, vignetting=self.vignetting,
+                    light_centre=list(self.light_centre), black_level=self.black_level,
                     lens_blur_px=self.lens_blur_px, shot_noise=self.shot_noise, read_noise=self.read_noise,
                     chroma_noise=self.chroma_noise, gain_jitter=self.gain_jitter, jpeg_quality=self.jpeg_quality)
 
@@ -60,20 +66,21 @@ class WebcamLook:
     def from_json(cls, data: dict) -> "WebcamLook":
         data = dict(data)
         data["white_balance"] = tuple(data["white_balance"])
+        data["light_centre"] = tuple(data["light_centre"])
         return cls(**data)
 
 
 _VIGNETTE_CACHE: dict = {}
 
 
-def _vignette(width: int, height: int, strength: float, gamma: float) -> np.ndarray:
+def _vignette(width: int, height: int, strength: float, gamma: float, centre=(0.0, 0.0)) -> np.ndarray:
     """The vignetting factor on output levels (H x W x 1): 1 - strength r^2 in linear light, r = 1 at
-    the corners."""
-    key = (width, height, float(strength), float(gamma))
+    the corners' distance from the centre, around ``centre`` (shares of the half width and height)."""
+    key = (width, height, float(strength), float(gamma), tuple(float(c) for c in centre))
     if key not in _VIGNETTE_CACHE:
         y, x = np.mgrid[0:height, 0:width].astype(np.float32)
-        r2 = (((x - (width - 1) / 2) ** 2 + (y - (height - 1) / 2) ** 2)
-              / (((width - 1) / 2) ** 2 + ((height - 1) / 2) ** 2))
+        cx, cy = (width - 1) / 2 * (1 + centre[0]), (height - 1) / 2 * (1 + centre[1])
+        r2 = np.minimum(((x - cx) ** 2 + (y - cy) ** 2) / (((width - 1) / 2) ** 2 + ((height - 1) / 2) ** 2), 1.5)
         if len(_VIGNETTE_CACHE) > 8:
             _VIGNETTE_CACHE.clear()
         _VIGNETTE_CACHE[key] = np.power(1.0 - strength * r2, gamma).astype(np.float32)[..., None]
@@ -87,6 +94,7 @@ def tone_lut(look: WebcamLook, gain: float) -> np.ndarray:
     linear = level ** 2.2 * np.asarray(look.white_balance, np.float64)[None] * gain
     out = np.clip(linear, 0.0, 1.0) ** look.gamma
     out = out + look.contrast * out * (1 - out) * (2 * out - 1)
+    out = look.black_level / 255.0 + (1 - look.black_level / 255.0) * out
     return np.clip(np.rint(255.0 * out), 0, 255).astype(np.uint8)[None]
 
 
@@ -109,7 +117,7 @@ def apply_webcam(frame: np.ndarray, look: WebcamLook, rng: np.random.Generator) 
     toned = cv2.LUT(np.ascontiguousarray(frame), tone_lut(look, gain))
     out = toned.astype(np.float32)
     if look.vignetting > 0:
-        out *= _vignette(width, height, look.vignetting, look.gamma)
+        out *= _vignette(width, height, look.vignetting, look.gamma, look.light_centre)
     grey = cv2.cvtColor(out, cv2.COLOR_RGB2GRAY)
     if look.saturation != 1.0:
         out = cv2.addWeighted(out, float(look.saturation), cv2.merge([grey, grey, grey]),

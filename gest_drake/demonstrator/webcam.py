@@ -136,19 +136,19 @@ def _wood(rng) -> tuple:
 
 def sample_room(rng: np.random.Generator, cluttered: bool) -> tuple[tuple, dict]:
     """A room around the person (who stands at x = 0, y = 0 facing -y): returns (items, its shape)."""
-    wall_y = float(rng.uniform(0.7, 2.2))
+    wall_y = float(rng.uniform(1.2, 2.5))  # the sofa (up to 0.95 m deep) stays behind the person
     half_width = float(rng.uniform(2.4, 3.6))
     height = float(rng.uniform(2.4, 2.9))
     front_y = -6.5
     depth = wall_y - front_y
-    wall = _hsv(rng, (0.0, 360.0), (0.0, 0.25), (0.45, 0.92)) if rng.random() < 0.8 else _fabric(rng)
+    wall = _hsv(rng, (0.0, 360.0), (0.0, 0.1), (0.45, 0.92)) if rng.random() < 0.85 else _fabric(rng)
     side = tuple(float(c) for c in np.clip(np.asarray(wall) * rng.uniform(0.85, 1.1), 0, 1))
-    floor = _wood(rng) if rng.random() < 0.6 else _hsv(rng, (0.0, 360.0), (0.0, 0.3), (0.25, 0.6))
+    floor = _wood(rng) if rng.random() < 0.6 else _hsv(rng, (0.0, 360.0), (0.0, 0.3), (0.35, 0.75))
     items = [
         Item("back_wall", "box", (2 * half_width, 0.06, height), (0.0, wall_y + 0.03, height / 2), 0.0, wall),
         Item("floor", "box", (2 * half_width, depth, 0.04), (0.0, (wall_y + front_y) / 2, -0.02), 0.0, floor),
         Item("ceiling", "box", (2 * half_width, depth, 0.04), (0.0, (wall_y + front_y) / 2, height + 0.02), 0.0,
-             tuple(float(c) for c in np.clip(np.asarray(wall) * 0.3 + 0.68, 0, 1))),
+             tuple(float(c) for c in np.clip(np.asarray(wall) * 0.15 + 0.85, 0, 1))),
         Item("side_wall", "box", (0.06, depth, height), (-half_width - 0.03, (wall_y + front_y) / 2, height / 2),
              0.0, side),
         Item("side_wall", "box", (0.06, depth, height), (half_width + 0.03, (wall_y + front_y) / 2, height / 2),
@@ -345,7 +345,11 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
     _, box = visuals["shirt_torso"]
     box.find("geometry").clear()
     box.find("geometry").append(ET.fromstring(_mesh("cylinder", 0.18 * b, 0.105 * b, 0.58 * b)))
-    recolour(visuals["hair_head"][1], realism.hair_rgb)
+    _, hair = visuals["hair_head"]
+    recolour(hair, realism.hair_rgb)
+    hair.find("pose").text = f"0 {0.025 * b:.6g} {1.675 * b:.6g} 0 0 0"  # on top of the head, not only behind
+    hair.find("geometry").clear()
+    hair.find("geometry").append(ET.fromstring(_mesh("sphere", 0.082 * b, 0.092 * b, 0.085 * b)))
     recolour(visuals["trousers_hips"][1], realism.trousers_rgb)
     for sign in (-1, 1):
         torso.append(_visual(f"trousers_leg_{'left' if sign > 0 else 'right'}", (sign * 0.09 * b, 0, 0.435 * b, 0, 0, 0),
@@ -428,15 +432,17 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     # The webcam's white balance corrects part of the cast at most.
     cast = float(rng.uniform(-0.12, 0.12))
     look = WebcamLook(
-        exposure_ev=float(rng.uniform(-0.3, 0.9)),
+        exposure_ev=float(rng.uniform(0.0, 1.0)),
         white_balance=tuple(float(g) for g in (1.0 + cast, 1.0, 1.0 - cast + rng.uniform(-0.04, 0.04))),
         gamma=float(rng.uniform(0.40, 0.50)),
-        contrast=float(rng.uniform(-0.2, 0.5)),
+        contrast=float(rng.uniform(-0.3, 0.3)),
         saturation=float(rng.uniform(0.65, 1.05)),
-        vignetting=float(rng.uniform(0.0, 0.35)),
+        vignetting=float(rng.uniform(0.0, 0.45)),
+        light_centre=(float(rng.uniform(-0.6, 0.6)), float(rng.uniform(-0.6, 0.3))),
+        black_level=float(rng.uniform(0.0, 22.0)),
         lens_blur_px=float(rng.uniform(0.3, 1.0)),
-        shot_noise=float(rng.uniform(0.05, 0.5)),
-        read_noise=float(rng.uniform(0.8, 3.0)),
+        shot_noise=float(rng.uniform(0.03, 0.3)),
+        read_noise=float(rng.uniform(0.5, 2.0)),
         chroma_noise=float(rng.uniform(0.2, 0.6)),
         gain_jitter=float(rng.uniform(0.0, 0.02)),
         jpeg_quality=int(rng.integers(25, 71)),
