@@ -35,9 +35,9 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import RgbdSensor
 
 from gest_drake.core.camera import intrinsics, project
-from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER, clutter_sdf, demonstrator_sdf
+from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER, demonstrator_sdf
 from gest_drake.demonstrator.scene import (RenderedTake, add_take_cameras, add_take_renderers,
-                                           camera_pose, render_frames)
+                                           camera_pose, render_frames, take_room_sdf)
 from gest_drake.demonstrator.take import TakeSpec
 from gest_drake.errors import InvalidArgument
 from gest_drake.robot.kinematics import BASE_BODY, END_EFFECTOR_FRAME, position_indices, resolve_base_pose
@@ -150,7 +150,7 @@ def _robot_plant(spec: TakeSpec, X_WB: np.ndarray, scene_graph: SceneGraph | Non
     (instance,) = parser.AddModelsFromString(imitator_with_mitt_sdf(spec.hand_rgb), "sdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, instance), RigidTransform(X_WB))
     if scene_graph is not None:
-        parser.AddModelsFromString(clutter_sdf(spec.clutter, spec.background_rgb), "sdf")
+        parser.AddModelsFromString(take_room_sdf(spec), "sdf")  # a realistic take's furnished room too
     plant.Finalize()
     # The trajectory feeds the plant's positions directly: they must be the arm's joints in JOINT_NAMES order.
     if plant.num_positions() != len(JOINT_NAMES) or not np.array_equal(

@@ -41,7 +41,7 @@ def label_of_visual(name: str) -> int:
     role = name.split("::")[-1]
     if role == "hand":
         return HAND_LABEL
-    if role == "skin_face":
+    if role == "skin_face" or role.startswith("face_"):
         return FACE_LABEL
     if role.startswith("skin_arm_"):
         return ARM_SKIN_LABEL

@@ -357,6 +357,16 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
         torso.append(_visual(f"trousers_shoe_{'left' if sign > 0 else 'right'}", (sign * 0.09 * b, -0.05 * b, 0.035 * b,
                                                                                   0, 0, 0),
                              f"<box><size>{0.1 * b:.4f} {0.26 * b:.4f} {0.07 * b:.4f}</size></box>", realism.shoes_rgb))
+    # A face: eyes, brows and a mouth on the front of the face ellipsoid (centre z 1.62, front at y -0.095),
+    # named face_* (the label image's face label), so that a face detector has something to find.
+    eye, brow, lips = (0.08, 0.06, 0.05), tuple(realism.hair_rgb), tuple(float(c) for c in np.asarray(skin_rgb) * [0.8, 0.5, 0.5])
+    for sign in (-1, 1):
+        torso.append(_visual(f"face_eye_{sign}", (sign * 0.03 * b, -0.083 * b, 1.645 * b, 0, 0, 0),
+                             _mesh("sphere", 0.017 * b, 0.01 * b, 0.012 * b), eye))
+        torso.append(_visual(f"face_brow_{sign}", (sign * 0.031 * b, -0.078 * b, 1.668 * b, 0, 0, 0),
+                             f"<box><size>{0.036 * b:.4f} {0.02 * b:.4f} {0.011 * b:.4f}</size></box>", brow))
+    torso.append(_visual("face_mouth", (0, -0.082 * b, 1.572 * b, 0, 0, 0),
+                         f"<box><size>{0.036 * b:.4f} {0.02 * b:.4f} {0.009 * b:.4f}</size></box>", lips))
     # The open hand (palm and fingers): the mesh's origin is the wrist.
     _, hand = visuals["hand"]
     hand.find("pose").text = "0 0 0 0 0 0"
