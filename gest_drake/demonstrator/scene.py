@@ -88,12 +88,10 @@ def renderer_params(spec: TakeSpec) -> RenderEngineVtkParams:
                        direction=[0.0, 0.0, 1.0]),
     ]
     if spec.realism is not None:
-        # Light bounced by the floor and the walls: it lights the ceiling and the side walls too.
+        # Light bounced by the floor and the walls (one light, for speed): it lights the ceiling and a side wall.
         params.lights = list(params.lights) + [
             LightParameter(type="directional", frame="world", color=light,
-                           intensity=0.75 * spec.key_light_intensity, direction=[0.25, 0.3, 1.0]),
-            LightParameter(type="directional", frame="world", color=light,
-                           intensity=0.3 * spec.key_light_intensity, direction=[-1.0, 0.2, -0.1])]
+                           intensity=1.0 * spec.key_light_intensity, direction=[-0.6, 0.25, 0.75])]
         params.cast_shadows = bool(spec.realism.shadows)
     return params
 

@@ -214,7 +214,7 @@ def sample_room(rng: np.random.Generator, cluttered: bool) -> tuple[tuple, dict]
                 z = 0.06 + level * tall / shelves
                 filled = 0.0
                 while filled < width - 0.15 and rng.random() < 0.93:
-                    w = float(rng.uniform(0.03, 0.09))
+                    w = float(rng.uniform(0.06, 0.2))  # a few books of one colour: fewer visuals to draw
                     h = float(rng.uniform(0.16, 0.3)) if rng.random() < 0.8 else float(rng.uniform(0.05, 0.12))
                     items.append(Item("book", "box", (w, 0.24, h),
                                       (x - width / 2 + 0.07 + filled + w / 2, y - 0.1, z + h / 2), 0.0,
