@@ -180,6 +180,10 @@ class HandConfig:
     # energy is below this and a moving target-colour blob lies beyond the gate: a hand hanging nearly still
     # (the other hand, swaying with the body) does not keep the track from the arm that gestures.
     prior_release_motion: float = 0.5
+    # The scene's own target colour (a slow running mean of the probability, memory ~50 frames, from the
+    # first frame on) is left out of the arm region: a hand moving in front of a wooden picture frame.
+    background_decay: float = 0.98
+    background_skin: float = 0.5
 
 
 def _circular_hue_distance(h: np.ndarray, centre: float) -> np.ndarray:
@@ -404,6 +408,8 @@ class TrackerState:
         colour: the skin model calibrated on the face (None until a face is found, or when the tracker's
             colour is not the default skin model).
         calibrations: how many face detections the calibrated model pools (see ``HandConfig.face_calibrations``).
+        background_skin: slow running mean of the colour probability at half resolution while a face is
+            known (``HandConfig.background_decay``), else None.
     """
 
     population: np.ndarray
@@ -418,6 +424,7 @@ class TrackerState:
     face_searched: int = -1
     colour: "ColourModel | None" = None
     calibrations: int = 0
+    background_skin: np.ndarray | None = None
 
 
 def _interpolation(n_angles: int) -> np.ndarray:
@@ -600,6 +607,7 @@ class HandTracker:
         # 2b. face prior: the face box is no target colour (prob8 is this frame's own array). The cascades'
         # face when there is one; otherwise the highest compact blob of persistent skin.
         persistence = self._skin_persistence(prob8, state.skin_persistence)
+        background = self._background_skin(prob8, state.background_skin) if person is not None else None
         tracking = state.last is not None and state.last.found
         if person is not None:
             face = person.slices(height, width, c.face_exclude_margin)
@@ -686,7 +694,7 @@ class HandTracker:
                 needed = c.acquire_motion_persistent if settled >= c.face_persistence else c.acquire_motion
                 found = motion >= needed
         if found and person is not None and c.distal_hand:
-            mask, rows, cols = self._distal_hand(mask, rows, cols, prob, energy, person)
+            mask, rows, cols = self._distal_hand(mask, rows, cols, prob, energy, background, person)
             area = int(mask.sum())
         if found:
             m = cv2.moments(mask.view(np.uint8), binaryImage=True)
@@ -698,7 +706,7 @@ class HandTracker:
             obs = HandObservation.not_found(height, width)
         new_state = TrackerState(pop, fit, grey, energy, obs, int(state.frame_index) + 1,
                                  best if found else state.best, persistence, person, face_searched, calibrated,
-                                 calibrations)
+                                 calibrations, background)
         return obs, new_state
 
     # ----- the person's face (gest_drake.core.face) -----
@@ -765,30 +773,40 @@ class HandTracker:
         return mask
 
     def _distal_hand(self, mask: np.ndarray, rows: slice, cols: slice, prob: np.ndarray, energy: np.ndarray,
-                     person: FaceBox) -> tuple[np.ndarray, slice, slice]:
+                     background: np.ndarray, person: FaceBox) -> tuple[np.ndarray, slice, slice]:
         """The hand at the distal end of the arm region that ``mask`` (the window ``[rows, cols]``) lies on.
 
         The region is the mask plus the moving target-colour pixels (``prob`` of ``distal_grow`` or more,
         motion ``energy`` of ``distal_motion`` or more) connected to it within 1.5 hand lengths of its point farthest from the body (the template may stop short of the
         hand, e.g. an over-exposed one). If the region is longer than ``distal_extent`` hand lengths, the hand
         is its part within one hand length of its farthest point from the body; otherwise the mask is the
-        hand and is returned unchanged."""
+        hand and is returned unchanged. Target colour of the background (``background`` of
+        ``background_skin`` or more: wooden furniture, a curtain, that the hand passes in front of) is no part
+        of the region."""
         c = self.config
         height, width = prob.shape
+        sub = self._subsampling(height, width)
         reach = c.hand_length * person.width
         anchor_u = person.centre[0]
         anchor_v = person.centre[1] + c.body_drop * person.height
         ys, xs = np.nonzero(mask)
-        if ys.size == 0:
-            return mask, rows, cols
         ys = ys + rows.start
         xs = xs + cols.start
+        moving = background[ys // sub, xs // sub] < c.background_skin
+        if not moving.any():
+            return mask, rows, cols
+        ys, xs = ys[moving], xs[moving]
         k = int(np.argmax((xs - anchor_u) ** 2 + (ys - anchor_v) ** 2))
         # the window around the far point where the region may extend beyond the template
         grow = int(np.ceil(1.5 * reach))
         r0, r1 = max(int(ys[k]) - grow, 0), min(int(ys[k]) + grow + 1, height)
         c0, c1 = max(int(xs[k]) - grow, 0), min(int(xs[k]) + grow + 1, width)
-        window = ((prob[r0:r1, c0:c1] >= c.distal_grow) & (energy[r0:r1, c0:c1] >= c.distal_motion)).view(np.uint8)
+        fresh = background[r0 // sub:(r1 + sub - 1) // sub, c0 // sub:(c1 + sub - 1) // sub] < c.background_skin
+        if sub > 1:
+            fresh = np.repeat(np.repeat(fresh, sub, axis=0), sub, axis=1)[r0 % sub:r0 % sub + r1 - r0,
+                                                                           c0 % sub:c0 % sub + c1 - c0]
+        window = ((prob[r0:r1, c0:c1] >= c.distal_grow) & (energy[r0:r1, c0:c1] >= c.distal_motion)
+                  & fresh).view(np.uint8)
         inside = (ys >= r0) & (ys < r1) & (xs >= c0) & (xs < c1)
         window[ys[inside] - r0, xs[inside] - c0] = 1
         n, labels = cv2.connectedComponents(window, connectivity=8)
@@ -869,6 +887,17 @@ class HandTracker:
         gain = float(std1[0, 0]) / max(float(std0[0, 0]), 1.0)
         offset = float(mean1[0, 0]) - gain * float(mean0[0, 0])
         return cv2.addWeighted(previous, gain, previous, 0.0, offset)
+
+    def _background_skin(self, prob8: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+        """Slow running mean of the colour probability at half resolution (``background_decay``): the
+        scene's own target colour (furniture), which a moving hand does not stay in long enough to reach."""
+        sub = self._subsampling(*prob8.shape)
+        current = prob8[::sub, ::sub].astype(np.float32)
+        current *= np.float32(1.0 / 255.0)
+        if previous is None:
+            return current
+        decay = self.config.background_decay
+        return cv2.addWeighted(previous, decay, current, 1.0 - decay, 0.0)
 
     def _skin_persistence(self, prob8: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
         """Running mean of the colour probability at half resolution (starts at the first frame's)."""
