@@ -406,6 +406,13 @@ def atomic_directory(final_dir: os.PathLike | str, kind: str | None = None) -> I
             if converted is error:
                 raise
             raise converted from None
+        except GestDrakeError as error:
+            # A file written atomically inside the folder names its path in the temporary folder: the
+            # user knows only the final one.
+            message = str(error)
+            if str(temp) not in message or error.args != (message,):
+                raise
+            raise type(error)(message.replace(str(temp), str(given))) from None
     except BaseException:
         shutil.rmtree(temp, ignore_errors=True)
         raise
@@ -473,9 +480,10 @@ FOLDER_KINDS: dict[str, FolderKind] = {
                         "the whole model, its knowledge database (knowledge.sqlite: the trajectories "
                         "trajectory mode learnt) included", whole=True),
     "report": FolderKind("a gest-drake evaluation report", _is_report,
-                         ("report.md", "results.json", "timings.json", "*.png", "models"),
-                         "the whole report (report.md, results.json, the plots and the other preset's "
-                         "model in models/)", whole=True),
+                         ("report.md", "results.json", "timings.json", "*.png", "models", "knowledge_*.sqlite",
+                          "knowledge_*.sqlite-*"),
+                         "the whole report (report.md, results.json, the plots, the evaluation's knowledge "
+                         "databases and the other preset's model in models/)", whole=True),
     "dataset": FolderKind("a gest-drake dataset",
                           lambda f: _json_format(f / "manifest.json") == "gest-drake-dataset",
                           ("manifest.json", "videos", "truth", "preview.png"), None, creates_parents=True),

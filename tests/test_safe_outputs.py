@@ -67,9 +67,13 @@ def _fake_model(folder: Path, knowledge: bool = True) -> Path:
 
 
 def _fake_report(folder: Path) -> Path:
+    """What evaluate writes (the names only): a stranger's file is anything else."""
     folder.mkdir()
     (folder / "report.md").write_text("# old report\n")
     (folder / "results.json").write_text(json.dumps({"presets": {}}))
+    for name in ("timings.json", "confusion.png", "paths_greeting.png", "knowledge_default.sqlite"):
+        (folder / name).write_bytes(b"old")
+    (folder / "models" / "paper").mkdir(parents=True)
     return folder
 
 
@@ -133,7 +137,7 @@ def test_replacing_a_report_or_a_demo_needs_force(tiny_dataset, tmp_path, capsys
     model = _fake_model(tmp_path / "model", knowledge=False)
     assert cli.main(["evaluate", str(tiny_dataset), "--model", str(model), "--out", str(report)]) == 2
     line = _error_line(capsys, alone=True)
-    assert str(report) in line and "--force" in line
+    assert str(report) in line and "--force" in line and "knowledge databases" in line
     demo = tmp_path / "demo"
     demo.mkdir()
     (demo / "dataset").mkdir()
@@ -287,10 +291,10 @@ def test_a_read_only_destination_is_one_line_and_exit_2(read_only_folder, video,
     assert list(read_only_folder.iterdir()) == []
 
 
-@pytest.mark.parametrize("command", ["observe", "figure", "dataset"])
+@pytest.mark.parametrize("command", ["observe", "figure", "dataset", "train"])
 def test_a_full_disk_is_one_line_naming_the_users_path(full_folder, video, tiny_dataset, tmp_path, capsys, command):
     arguments = _commands_writing_into(full_folder, video, tiny_dataset, tmp_path / "model")[command]
-    assert cli.main(arguments + (["--quiet"] if command == "dataset" else [])) == 2
+    assert cli.main(arguments + (["--quiet"] if command in ("dataset", "train") else [])) == 2
     line = _error_line(capsys)
     assert str(full_folder) in line and "No space left on device" in line and ".tmp-" not in line, line
     assert not _no_temps(full_folder)
