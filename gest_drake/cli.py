@@ -27,10 +27,7 @@ EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a reader that stopped early (| head)
 
 # Bounds of the numeric options (README, "Commands"), checked while parsing: before any side effect.
-SEED_MAX = 2**32 - 1
-JOBS_MAX = 64
-SSGA_BUDGET_MAX = 1_000_000
-FRAME_MAX = 10_000_000
+from gest_drake.bounds import FRAME_MAX, JOBS_MAX, SEED_MAX, SSGA_BUDGET_MAX  # noqa: E402
 
 DESCRIPTION = """\
 Robot imitation of human arm gestures from monocular video, as a Drake systems diagram.
@@ -107,6 +104,17 @@ def _number(minimum: float, maximum: float) -> Callable[[str], float]:
     return parse
 
 
+def _size(text: str) -> str:
+    """An argparse type: WIDTHxHEIGHT within gest_drake.bounds (kept as text; the job parses it again)."""
+    from gest_drake.bounds import parse_size
+
+    try:
+        parse_size(text)
+    except InvalidArgument as error:
+        raise argparse.ArgumentTypeError(error.problem) from None
+    return text
+
+
 def _add_seed(parser, what: str) -> None:
     parser.add_argument("--seed", type=_whole(0, SEED_MAX), default=0, metavar="N", help=what)
 
@@ -120,7 +128,7 @@ def _add_jobs(parser, what: str, default: int | None = 1) -> None:
 
 
 def _add_dataset(subparsers) -> None:
-    from gest_drake.demonstrator import dataset
+    from gest_drake import bounds as dataset  # the dataset's bounds and defaults, without importing it
 
     parser = subparsers.add_parser(
         "dataset", help="render a dataset of simulated gesture videos with ground truth",
@@ -139,7 +147,7 @@ def _add_dataset(subparsers) -> None:
                         help="extra validation takes of random motion")
     _add_seed(parser, "dataset seed: the same seed, the same dataset")
     (min_w, min_h), (max_w, max_h) = dataset.MIN_SIZE, dataset.MAX_SIZE
-    parser.add_argument("--size", default="160x120", metavar="WxH",
+    parser.add_argument("--size", type=_size, default="160x120", metavar="WxH",
                         help=f"video size WIDTHxHEIGHT in pixels, from {min_w}x{min_h} to {max_w}x{max_h}")
     parser.add_argument("--fps", type=_number(*dataset.FPS_RANGE), metavar="HZ", default=30.0,
                         help=f"frame rate, {dataset.FPS_RANGE[0]:g} to {dataset.FPS_RANGE[1]:g}")
@@ -152,7 +160,7 @@ def _add_dataset(subparsers) -> None:
     parser.add_argument("--mixed-format", action="store_true",
                         help="with --realism: each take draws its size (160x120 to 640x480) and frame rate "
                              "(15-30 fps) instead of --size and --fps")
-    parser.add_argument("--negatives", type=int, metavar="N", default=0,
+    parser.add_argument("--negatives", type=_whole(0, dataset.MAX_TAKES), metavar="N", default=0,
                         help="takes of motions that are none of the gestures (clockwise circles, horizontal sweeps, "
                              "idle, touching the face, arms crossing), gesture 'none'")
     parser.add_argument("--quiet", action="store_true",
@@ -261,9 +269,10 @@ def _run_observe(args: argparse.Namespace) -> int:
     import json
 
     from gest_drake.observe import observe
-    from gest_drake.store import check_input_file, check_output_file, save_npz_atomic
+    from gest_drake.store import check_output_file, save_npz_atomic
+    from gest_drake.video import check_video_file
 
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     if args.out:
         check_output_file(args.out, "out")
     result = observe(args.video, _perception(args), keep_mst=args.mst, progress=not args.json)
@@ -304,7 +313,8 @@ def _add_demo(subparsers) -> None:
                     "of random motion), trains the default preset, evaluates both presets and both imitation "
                     "modes with the automated observer (report.md beside the papers' tables), and records one "
                     "trajectory-mode imitation per gesture to a self-contained HTML file. A few minutes on "
-                    "two cores; running it again reuses the dataset.",
+                    "two cores. Running it again on the same DIR needs --force (it replaces the model, report and "
+                    "recordings) and reuses the dataset.",
         formatter_class=_HelpFormatter)
     parser.add_argument("--out", default="gest-drake-demo", metavar="DIR", help="folder for everything")
     _add_jobs(parser, "worker processes (default: all cores)", default=None)
@@ -419,14 +429,15 @@ def _run_imitate(args: argparse.Namespace) -> int:
     from gest_drake.imitation import imitate, new_meshcat
     from gest_drake.knowledge import KnowledgeBase
     from gest_drake.model import GestureModel
-    from gest_drake.store import check_input_file, check_output_file
+    from gest_drake.store import check_output_file
+    from gest_drake.video import check_video_file
 
     if (args.video is None) == (args.camera is None):
         raise InvalidArgument("video", "give a video file or --camera N, not both" if args.video else
                               "is missing: give a video file or --camera N")
     if args.camera is not None:
         return _run_imitate_live(args)
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     if args.html:
         check_output_file(args.html, "html", (".html", ".htm"))
     model = GestureModel.load(args.model)
@@ -585,9 +596,10 @@ def _add_figure(subparsers) -> None:
 def _run_figure(args: argparse.Namespace) -> int:
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
-    from gest_drake.store import check_input_file, check_output_file
+    from gest_drake.store import check_output_file
+    from gest_drake.video import check_video_file
 
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     check_output_file(args.out, "out", (".png",))
     perception = build_perception_diagram(args.video, _perception(args))
     seen = observe_frame(perception, args.frame)
