@@ -113,3 +113,21 @@ def test_neuron_figure_puts_each_channel_at_its_angle(tmp_path):
     row, col = changed.mean(axis=0)
     assert abs(col - width / 2) < 0.03 * width       # straight above the centre...
     assert row < 0.25 * height                       # ...on the outer ring
+
+
+def test_neuron_maps_show_the_hand_region():
+    """The figure's maps show the hand's box grown twice about its centre, kept inside the frame and
+    at least 24 x 32 px; without a hand, the box of the responses; without either, the whole frame."""
+    from gest_drake.figures import hand_region
+
+    maps = np.zeros((3, 12, 120, 160))
+    hand = np.zeros((120, 160), bool)
+    hand[40:60, 70:90] = True                       # 20 x 20 px
+    assert hand_region(hand, maps) == (slice(30, 70), slice(60, 100))
+    corner = np.zeros_like(hand)
+    corner[0:4, 150:160] = True                     # small, at the border: the minimum size, clipped
+    rows, cols = hand_region(corner, maps)
+    assert (rows.start, cols.stop) == (0, 160) and rows.stop == 14 and cols.start == 139
+    maps[1, 5, 100:110, 10:20] = 1.0
+    assert hand_region(None, maps) == (slice(93, 117), slice(0, 31))
+    assert hand_region(None, np.zeros_like(maps)) == (slice(0, 120), slice(0, 160))
