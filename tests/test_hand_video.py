@@ -3,6 +3,7 @@ clip, and the found / not-found decision on skin-free and still scenes."""
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -175,11 +176,78 @@ FACE_BOXES = {
     "3m_Cluttered/clip_3": ((143, 162), (58, 82)),
     "3m_Cluttered/clip_4": ((130, 164), (58, 82)),
 }
-@pytest.mark.parametrize("clip", list(FACE_BOXES))
-def test_real_clip_never_takes_the_face(clip):
+
+
+@functools.lru_cache(maxsize=None)
+def _real_observations(clip: str):
+    """The default tracker's observations of a real clip (computed once for the tests below), or None when
+    the clip is absent."""
     path = REAL / f"{clip}.avi"
     if not path.is_file():
-        pytest.skip(real_data_missing("dynamic-gestures"))
+        return None
     frames = read_video(path)
-    path_px = _pixel_path(segment_video(frames), frames.shape[2], frames.shape[1])
+    return frames.shape, tuple(segment_video(frames))
+
+
+def _real(clip: str):
+    result = _real_observations(clip)
+    if result is None:
+        pytest.skip(real_data_missing("dynamic-gestures"))
+    return result
+
+
+@pytest.mark.parametrize("clip", list(FACE_BOXES))
+def test_real_clip_never_takes_the_face(clip):
+    shape, observations = _real(clip)
+    path_px = _pixel_path(observations, shape[2], shape[1])
     assert not [k for k, p in path_px.items() if _inside(p, FACE_BOXES[clip])]
+
+
+# The hand annotated by eye on every 5th frame of the same clips (tests/data/real_hand_points.csv, how it was
+# made: tests/data/README.md); "moving": the frames where the hand does not hang at rest beside the body.
+ANNOTATIONS = Path(__file__).resolve().parent / "data" / "real_hand_points.csv"
+
+
+def _annotated(clip: str):
+    from gest_drake.realclips import load_hand_points
+
+    return [p for p in load_hand_points(ANNOTATIONS) if p.clip == f"{clip}.avi" and p.visible]
+
+
+@pytest.mark.parametrize("clip", list(FACE_BOXES))
+def test_real_clip_finds_the_hand(clip):
+    """The found-rate floor beside "never takes the face" (which a tracker that finds nothing passes): a hand
+    is found on at least 90% of the annotated frames where the hand moves (measured: 100% in every clip),
+    and in the gesture clips the found centroid is within two hand widths of the annotated hand on at least
+    80% of them (measured: 83-100%). Not in the no-gesture clips (clip_4): both hands move there and the
+    tracker may follow the one that is not annotated (3m_Cluttered/clip_4: 18%)."""
+    _, observations = _real(clip)
+    moving = [p for p in _annotated(clip) if not p.at_rest]
+    found = [observations[p.frame].found for p in moving]
+    assert np.mean(found) >= 0.9, np.mean(found)
+    near = [observations[p.frame].found and np.hypot(*(observations[p.frame].centroid - p.xy)) <= 2 * p.hand_width
+            for p in moving]
+    if not clip.endswith("clip_4"):
+        assert np.mean(near) >= 0.8, np.mean(near)
+
+
+@pytest.mark.parametrize("condition", ["2m_Clear", "2m_Cluttered", "3m_Clear", "3m_Cluttered"])
+def test_real_tracker_meets_the_annotations(condition):
+    """Issue 14's target per condition, on the gesture clips (clip_0-3: a sweep, up and down, two circles)
+    where the hand moves: median error at most half a hand width, at least 90% of the frames within one
+    hand width, never on the face. Measured: median 0.33-0.43, within one hand width 91-100%."""
+    from gest_drake.realclips import load_face_boxes, measure
+
+    clips = [f"{condition}/clip_{k}" for k in range(4)]
+    tracks = {}
+    for clip in clips:
+        _, observations = _real(clip)
+        tracks[f"{clip}.avi"] = (np.array([o.found for o in observations]),
+                                 np.array([o.centroid for o in observations], float))
+    points = [p for clip in clips for p in _annotated(clip)]
+    figures = measure(tracks, points, load_face_boxes(ANNOTATIONS.parent / "real_face_boxes.csv"))[condition]
+    moving = figures["moving"]
+    assert moving.found == 1.0
+    assert moving.median_error <= 0.5, moving
+    assert moving.within_one >= 0.9, moving
+    assert figures["all frames"].on_face == 0

@@ -92,10 +92,12 @@ class FaceDetector:
         self.min_neighbours = int(min_neighbours)
         self.min_skin = float(min_skin)
         self._cascades = None  # loaded on first use; not pickled (worker processes load their own)
+        self._skin = None  # the default skin model, built on first use
 
     def __getstate__(self):
         state = dict(self.__dict__)
         state["_cascades"] = None
+        state["_skin"] = None
         return state
 
     def _load(self) -> list:
@@ -136,10 +138,15 @@ class FaceDetector:
                            interpolation=cv2.INTER_LINEAR if scale > 1 else cv2.INTER_AREA)
         min_size = max(24, int(round(self.min_face_frac * self.working_height)))
         max_size = max(min_size + 1, int(round(self.max_face_frac * self.working_height)))
+        if near is not None:  # the same person a few frames later: a face of about the same size
+            min_size = max(min_size, int(0.7 * near.width * scale))
+            max_size = max(min_size + 1, min(max_size, int(np.ceil(1.4 * near.width * scale))))
         if min(small.shape) < min_size:
             return None
-        from gest_drake.core.hand import ColourModel  # the default skin model (no import cycle at load)
+        if self._skin is None:
+            from gest_drake.core.hand import ColourModel  # (imported here: hand.py imports this module)
 
+            self._skin = ColourModel.skin()
         skin = None
         for cascade in self._load():
             boxes, neighbours = cascade.detectMultiScale2(small, scaleFactor=1.1, minNeighbors=self.min_neighbours,
@@ -151,7 +158,7 @@ class FaceDetector:
                 if bar_cols[box_cols].any() or bar_rows[box_rows].any():
                     continue
                 if skin is None:
-                    skin = ColourModel.skin().probability(frame[..., :3])
+                    skin = self._skin.probability(frame[..., :3])
                 if float(skin[box.central(height, width)].mean()) < self.min_skin:
                     continue
                 if best is None or box.weight > best.weight:

@@ -801,10 +801,7 @@ class HandTracker:
         grow = int(np.ceil(1.5 * reach))
         r0, r1 = max(int(ys[k]) - grow, 0), min(int(ys[k]) + grow + 1, height)
         c0, c1 = max(int(xs[k]) - grow, 0), min(int(xs[k]) + grow + 1, width)
-        fresh = background[r0 // sub:(r1 + sub - 1) // sub, c0 // sub:(c1 + sub - 1) // sub] < c.background_skin
-        if sub > 1:
-            fresh = np.repeat(np.repeat(fresh, sub, axis=0), sub, axis=1)[r0 % sub:r0 % sub + r1 - r0,
-                                                                           c0 % sub:c0 % sub + c1 - c0]
+        fresh = (background < c.background_skin)[np.arange(r0, r1)[:, None] // sub, np.arange(c0, c1)[None, :] // sub]
         window = ((prob[r0:r1, c0:c1] >= c.distal_grow) & (energy[r0:r1, c0:c1] >= c.distal_motion)
                   & fresh).view(np.uint8)
         inside = (ys >= r0) & (ys < r1) & (xs >= c0) & (xs < c1)
