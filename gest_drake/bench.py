@@ -269,19 +269,21 @@ def bench_imitation() -> list[BenchRow]:
 def bench_tracker_real() -> list[BenchRow]:
     """The hand tracker against the hand annotations of the shared real clips (gest_drake.realclips): found
     rate, median / 90th-percentile error in hand widths, share within one hand width, frames on the face,
-    per condition and overall, on all visible annotated frames and on those where the hand moves."""
+    per condition and overall, on all visible annotated frames and on those where the hand moves, over all
+    20 clips and over the 16 gesture clips."""
     from gest_drake.realclips import measure_tracker
 
     rows = []
-    for group, subsets in measure_tracker().items():
-        for subset, f in subsets.items():
-            label = f"{group}, {subset}"
-            rows += [BenchRow("tracker-real", f"{label}: found", 100 * f.found, "%"),
-                     BenchRow("tracker-real", f"{label}: median error", f.median_error, "hand widths"),
-                     BenchRow("tracker-real", f"{label}: p90 error", f.p90_error, "hand widths"),
-                     BenchRow("tracker-real", f"{label}: within 1 hand width", 100 * f.within_one, "%")]
-            if subset == "all frames":
-                rows.append(BenchRow("tracker-real", f"{label}: frames on the face", f.on_face, "frames"))
+    for clips, figures in measure_tracker().items():
+        for group, subsets in figures.items():
+            for subset, f in subsets.items():
+                label = f"{clips}, {group}, {subset}"
+                rows += [BenchRow("tracker-real", f"{label}: found", 100 * f.found, "%"),
+                         BenchRow("tracker-real", f"{label}: median error", f.median_error, "hand widths"),
+                         BenchRow("tracker-real", f"{label}: p90 error", f.p90_error, "hand widths"),
+                         BenchRow("tracker-real", f"{label}: within 1 hand width", 100 * f.within_one, "%")]
+                if subset == "all frames":
+                    rows.append(BenchRow("tracker-real", f"{label}: frames on the face", f.on_face, "frames"))
     return rows
 
 

@@ -176,14 +176,23 @@ def measure(tracks: dict[str, tuple[np.ndarray, np.ndarray]], points: list[HandP
             for group, lists in sorted(by_group.items(), key=lambda item: (item[0] == "all", item[0]))}
 
 
+def no_gesture_clips(data_dir: os.PathLike | str | None = None) -> set[str]:
+    """The clips that ``dynamic-gestures/labels.csv`` labels motion "none" (no gesture: the person shrugs,
+    both hands move, and the annotated hand is only one of them)."""
+    folder = Path(data_dir) if data_dir is not None else real_data_dir()
+    rows = _rows(folder / "dynamic-gestures" / "labels.csv", ("path", "motion"))
+    return {row["path"] for row in rows if row["motion"].strip() == "none"}
+
+
 def measure_tracker(segment: Callable[[np.ndarray], list] = default_segmenter,
                     data_dir: os.PathLike | str | None = None,
                     annotations: os.PathLike | str = ANNOTATIONS,
-                    face_boxes: os.PathLike | str = FACE_BOXES) -> dict[str, dict[str, TrackerFigures]]:
-    """Tracks every annotated clip with ``segment`` and measures it (see :func:`measure`).
+                    face_boxes: os.PathLike | str = FACE_BOXES) -> dict[str, dict[str, dict[str, TrackerFigures]]]:
+    """Tracks every annotated clip with ``segment`` and measures it (see :func:`measure`), over all clips
+    (``"all clips"``) and over the gesture clips (``"gesture clips"``: all but the no-gesture ones).
 
     Raises:
-        GestDrakeError: if the annotations or a clip are missing or malformed.
+        GestDrakeError: if the annotations, the labels or a clip are missing or malformed.
     """
     points = load_hand_points(annotations)
     faces = load_face_boxes(face_boxes)
@@ -191,7 +200,11 @@ def measure_tracker(segment: Callable[[np.ndarray], list] = default_segmenter,
     missing = [c for c in clips if c not in faces]
     if missing:
         raise GestDrakeError(f"{face_boxes} has no face box for {missing[0]}")
-    return measure(track_clips(clips, segment, data_dir), points, faces)
+    tracks = track_clips(clips, segment, data_dir)
+    none = no_gesture_clips(data_dir)
+    gestures = {clip: track for clip, track in tracks.items() if clip not in none}
+    return {"all clips": measure(tracks, points, faces),
+            "gesture clips": measure(gestures, [p for p in points if p.clip in gestures], faces)}
 
 
 def format_figures(figures: dict[str, dict[str, TrackerFigures]]) -> str:
@@ -205,5 +218,6 @@ def format_figures(figures: dict[str, dict[str, TrackerFigures]]) -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":  # python -m gest_drake.realclips: today's tracker against the annotations
-    print(format_figures(measure_tracker()))
+if __name__ == "__main__":  # python -m gest_drake.realclips: the tracker against the annotations
+    for name, figures in measure_tracker().items():
+        print(f"{name}:\n{format_figures(figures)}\n")

@@ -68,3 +68,10 @@ def test_real_data_dir_follows_the_environment(monkeypatch, tmp_path):
     assert realclips.real_data_dir() == tmp_path
     monkeypatch.delenv("GEST_DRAKE_REAL_DATA")
     assert realclips.real_data_dir() == realclips.CHECKOUT.parent / "shared" / "data" / "real"
+
+
+def test_no_gesture_clips_come_from_the_labels(tmp_path):
+    (tmp_path / "dynamic-gestures").mkdir()
+    (tmp_path / "dynamic-gestures" / "labels.csv").write_text(
+        "path,motion,gesture\n2m_Clear/clip_1.avi,vertical,2\n2m_Clear/clip_4.avi,none,\n3m_Clear/clip_4.avi, none ,\n")
+    assert realclips.no_gesture_clips(tmp_path) == {"2m_Clear/clip_4.avi", "3m_Clear/clip_4.avi"}
