@@ -235,7 +235,7 @@ def test_real_clip_finds_the_hand(clip):
 def test_real_tracker_meets_the_annotations(condition):
     """Issue 14's target per condition, on the gesture clips (clip_0-3: a sweep, up and down, two circles)
     where the hand moves: median error at most half a hand width, at least 90% of the frames within one
-    hand width, never on the face. Measured: median 0.33-0.43, within one hand width 91-100%."""
+    hand width, never on the face. Measured: median 0.33-0.43, within one hand width 92.6-98.6%."""
     from gest_drake.realclips import load_face_boxes, measure
 
     clips = [f"{condition}/clip_{k}" for k in range(4)]
