@@ -4,10 +4,10 @@ Used by the hand tracker (``gest_drake.core.hand``) on a few frames of a video: 
 skin colour (the model is calibrated on the face's central pixels), the region to leave alone in the hand
 search, and the person's scale and body position (the hand is the end of the arm away from the body).
 
-Detection (:meth:`FaceDetector.detect`): the grey frame is resized to a working height of
-``working_height`` rows (up for small frames: OpenCV's frontal-face cascades look for faces of at least
-24 x 24 pixels, and a face 3 m from a 320 x 180 camera is ~15 pixels wide; down for large frames, so the
-cost is bounded whatever the input), histogram-equalised, and searched by the frontal-face cascade
+Detection (:meth:`FaceDetector.detect`): the grey frame is resized to a working height of 1.5 times its
+own, clipped to ``working_height`` ... ``max_working_height`` rows (up for small frames: OpenCV's
+frontal-face cascades look for faces of at least 24 x 24 pixels, and a face 3 m from a 320 x 180 camera
+is ~15 pixels wide; down for large frames, so the cost is bounded whatever the input), histogram-equalised, and searched by the frontal-face cascade
 (``haarcascade_frontalface_default.xml``, then ``haarcascade_frontalface_alt2.xml`` if it finds nothing).
 Among the candidates, those reaching into the frame's black bars (pillarbox or letterbox) or whose
 centre is not skin-coloured are dropped (a cascade also fires on wooden furniture at the bar's edge), and
@@ -69,7 +69,9 @@ class FaceDetector:
     """Frontal faces by OpenCV's Haar cascades; see the module docstring.
 
     Args:
-        working_height: rows of the image the cascade searches (the frame is resized to it).
+        working_height: fewest rows of the image the cascade searches (the frame is resized to 1.5 times its
+            height, clipped to ``working_height`` ... ``max_working_height``).
+        max_working_height: most rows of that image.
         min_face_frac: smallest face searched, fraction of the frame's height (at the working height it
             is at least the cascades' 24 pixels).
         max_face_frac: largest face searched, fraction of the frame's height.
@@ -80,10 +82,14 @@ class FaceDetector:
         GestDrakeError: if OpenCV ships no cascades (opencv-python-headless 5.x).
     """
 
-    def __init__(self, working_height: int = 270, min_face_frac: float = 0.06, max_face_frac: float = 0.6,
-                 min_neighbours: int = 4, min_skin: float = 0.3):
+    def __init__(self, working_height: int = 270, min_face_frac: float = 0.04, max_face_frac: float = 0.6,
+                 min_neighbours: int = 4, min_skin: float = 0.3, max_working_height: int = 540):
         if working_height < 48:
             raise InvalidArgument("working_height", f"must be at least 48 rows, not {working_height}")
+        if max_working_height < working_height:
+            raise InvalidArgument("max_working_height", f"must be at least working_height ({working_height}), "
+                                  f"not {max_working_height}")
+        self.max_working_height = int(max_working_height)
         if not 0 < min_face_frac < max_face_frac <= 1:
             raise InvalidArgument("min_face_frac", "must satisfy 0 < min_face_frac < max_face_frac <= 1")
         self.working_height = int(working_height)
@@ -122,7 +128,8 @@ class FaceDetector:
         if frame.ndim != 3 or frame.shape[2] < 3 or frame.dtype != np.uint8:
             raise InvalidArgument("frame_rgb", f"must be H x W x 3 uint8 RGB, not {frame.shape} {frame.dtype}")
         height, width = frame.shape[:2]
-        scale = self.working_height / height
+        rows_searched = int(np.clip(round(1.5 * height), self.working_height, self.max_working_height))
+        scale = rows_searched / height
         grey = cv2.cvtColor(np.ascontiguousarray(frame[..., :3]), cv2.COLOR_RGB2GRAY)
         # black bars (pillarbox or letterbox): columns / rows that are dark all along; no face lies in them
         bar_cols = grey.max(axis=0) < 24
@@ -136,8 +143,8 @@ class FaceDetector:
             return None
         small = cv2.resize(window, (max(int(round(window.shape[1] * scale)), 1), max(int(round(window.shape[0] * scale)), 1)),
                            interpolation=cv2.INTER_LINEAR if scale > 1 else cv2.INTER_AREA)
-        min_size = max(24, int(round(self.min_face_frac * self.working_height)))
-        max_size = max(min_size + 1, int(round(self.max_face_frac * self.working_height)))
+        min_size = max(24, int(round(self.min_face_frac * rows_searched)))
+        max_size = max(min_size + 1, int(round(self.max_face_frac * rows_searched)))
         if near is not None:  # the same person a few frames later: a face of about the same size
             min_size = max(min_size, int(0.7 * near.width * scale))
             max_size = max(min_size + 1, min(max_size, int(np.ceil(1.4 * near.width * scale))))

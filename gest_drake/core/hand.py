@@ -156,7 +156,9 @@ class HandConfig:
     # and body: the hand is the end of the arm's skin region away from the body.
     face_detector: bool = True  # (off as well when face_prior is False: a scene without a face)
     face_redetect: int = 10  # frames between re-detections near the last face (the box is kept in between)
-    face_retry: int = 20  # frames between searches of the whole frame while no face has been found
+    face_retry: int = 20  # frames between searches of the whole frame while no face has been found,
+    # doubling after each search that finds none, up to face_retry_max (a scene without a face costs little)
+    face_retry_max: int = 160
     face_exclude_margin: float = 0.35  # the face box grown by this share of its size per side: hair, ears, neck
     skin_face_weight: float = 0.7  # weight of the face-fitted skin model, blended with the default prior's
     # The first detections each calibrate the model and the tables are pooled (their maximum): one frame's
@@ -720,7 +722,9 @@ class HandTracker:
         if self._face_detector is None:
             return None, searched, None, 0
         index = int(state.frame_index)
-        due = searched < 0 or index - searched >= (c.face_redetect if face is not None else c.face_retry)
+        # while no face is known the wait doubles: searches at frames 0, 20, 60, 140, 300, 460, ... (defaults)
+        retry = min(max(searched, 0) + c.face_retry, c.face_retry_max)
+        due = searched < 0 or index - searched >= (c.face_redetect if face is not None else retry)
         if not due:
             return face, searched, calibrated, count
         found = self._face_detector.detect(frame, near=face)
