@@ -181,7 +181,7 @@ def _access_reason(folder: Path) -> str:
     try:
         if os.statvfs(folder).f_flag & os.ST_RDONLY:
             return f"{folder} is on a read-only file system"
-    except OSError:
+    except (OSError, AttributeError):  # no statvfs (Windows)
         pass
     return f"no permission to write in {folder}"
 

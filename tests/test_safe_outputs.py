@@ -348,3 +348,16 @@ def test_save_npz_through_a_dangling_symlink_creates_its_target(tmp_path):
     link.symlink_to(target)
     save_npz_atomic(link, a=np.arange(3))
     assert link.is_symlink() and np.array_equal(load_npz(target)["a"], np.arange(3))
+
+
+def test_a_killed_trains_temporary_folders_are_removed_before_the_next(tmp_path):
+    from gest_drake.store import prepare_output_folder
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    leftovers = [tmp_path / f".model.tmp-{int(dead.stdout)}-0badf00d",
+                 tmp_path / f".model.old.tmp-{int(dead.stdout)}-0badf00d"]
+    for folder in leftovers:
+        folder.mkdir()
+        (folder / "grnn.npz").write_bytes(b"half")
+    assert prepare_output_folder(tmp_path / "model", "model") == tmp_path / "model"
+    assert list(tmp_path.iterdir()) == []  # nothing created yet, the leftovers gone
