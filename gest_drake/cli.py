@@ -332,9 +332,12 @@ def _run_demo(args: argparse.Namespace) -> int:
     demo = run_demo(args.out, jobs=args.jobs, seed=args.seed, progress=not args.quiet, force=args.force,
                     log=(lambda *a: None) if args.quiet else (lambda text: print(text, file=sys.stderr)))
     print(f"gest-drake demo finished in {demo.seconds:.0f} s")
+    print(f"demo settings: {demo.settings}")
+    print("steps: " + ", ".join(f"{name} {seconds:.0f} s" for name, seconds in demo.stages_s.items()))
     print(summary_lines(demo.results, demo.report.parent))
     for name, item in demo.html.items():
-        print(f"  {name:12s} take {item['take']}: recognised as {item['recognised']}; {item['html']}")
+        score = "" if item.get("indicator") is None else f", Table 1 indicator {item['indicator']:.1f}"
+        print(f"  {name:12s} take {item['take']}: recognised as {item['recognised']}{score}; {item['html']}")
     print("open the HTML files in a browser to watch the arm; the report has the tables and plots")
     return 0
 

@@ -8,6 +8,8 @@
 4. Imitate one validation take of each gesture in trajectory mode (SSGA-2 seeded from the knowledge
    database) and record each to a self-contained HTML file (Meshcat).
 
+SSGA-2 runs a quarter of the paper's budget here (DEMO_SSGA_BUDGET); the demo says so when it reports.
+
 Everything goes under one folder; a second run into it needs ``force`` (the model, its knowledge database,
 the report and the recordings are replaced) and reuses the dataset (the dataset command resumes).
 """
@@ -24,6 +26,10 @@ from gest_drake.errors import InvalidArgument
 DEMO_PER_GESTURE = 8
 DEMO_TRAIN_PER_GESTURE = 4
 DEMO_RANDOM = 4
+# SSGA-2 evaluations per configuration in the demo: a quarter of the paper's 1000 T. SSGA-2 was most of
+# the demo's work; on the demo's takes the quarter budget moves the trajectory-mode indicators by under a
+# point (README, Benchmarks). `gest-drake evaluate` keeps the paper's budget unless told otherwise.
+DEMO_SSGA_BUDGET = 250
 
 
 @dataclass
@@ -33,6 +39,8 @@ class DemoResult:
     html: dict
     results: dict
     seconds: float
+    settings: str = ""   # what the demo ran with, in words (its results are of these settings)
+    stages_s: dict = None  # wall seconds of each step: dataset, train, evaluate, recordings
 
 
 def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = None, seed: int = 0,
@@ -44,6 +52,7 @@ def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = 
     """
     from gest_drake.demonstrator.dataset import write_dataset
     from gest_drake.evaluation import evaluate
+    from gest_drake.core.ssga import SSGA2Config
     from gest_drake.imitation import GESTURE_NAMES, imitate, new_meshcat
     from gest_drake.knowledge import KnowledgeBase
     from gest_drake.training import dataset_takes, train_model
@@ -61,12 +70,23 @@ def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = 
     started = time.perf_counter()
     dataset, model_dir, report, html_dir = out / "dataset", out / "model", out / "report", out / "html"
     log(f"[1/4] rendering the demo dataset into {dataset} ({4 * DEMO_PER_GESTURE + DEMO_RANDOM} takes)")
+    stages, mark = {}, time.perf_counter()
+
+    def stage(name: str) -> None:
+        nonlocal mark
+        now = time.perf_counter()
+        stages[name], mark = round(now - mark, 1), now
+
     write_dataset(dataset, per_gesture=DEMO_PER_GESTURE, train_per_gesture=DEMO_TRAIN_PER_GESTURE,
                   random=DEMO_RANDOM, seed=seed, jobs=jobs, progress=progress)
+    stage("dataset")
     log(f"[2/4] training the default preset into {model_dir}")
     model, _ = train_model(dataset, model_dir, preset="default", jobs=jobs, seed=seed, progress=progress, force=True)
+    stage("train")
     log(f"[3/4] evaluating both presets and both modes into {report}")
-    results = evaluate(dataset, model_dir, report, jobs=jobs, seed=seed, progress=progress, force=True)
+    results = evaluate(dataset, model_dir, report, jobs=jobs, seed=seed, progress=progress, force=True,
+                       ssga_budget=DEMO_SSGA_BUDGET)
+    stage("evaluate")
     log(f"[4/4] imitating one take of each gesture, recorded to {html_dir}")
     html_dir.mkdir(exist_ok=True)
     validation = dataset_takes(dataset, "validation")
@@ -77,7 +97,13 @@ def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = 
             path = html_dir / f"{GESTURE_NAMES[gesture]}.html"
             meshcat = new_meshcat()
             result = imitate(validation.video_paths()[k], model, mode="trajectory", html=path, meshcat=meshcat,
+                             ssga_config=SSGA2Config(evaluations_per_configuration=DEMO_SSGA_BUDGET),
                              knowledge=knowledge, seed=seed, progress=progress)
             recorded[GESTURE_NAMES[gesture]] = dict(html=str(path), take=validation.ids[k],
-                                                    recognised=result.gesture_name)
-    return DemoResult(out, report / "report.md", recorded, results, time.perf_counter() - started)
+                                                    recognised=result.gesture_name, indicator=result.indicator)
+    stage("recordings")
+    settings = (f"{DEMO_PER_GESTURE} takes per gesture ({DEMO_TRAIN_PER_GESTURE} to train) and {DEMO_RANDOM} of "
+                f"random motion, seed {seed}; SSGA-2 {DEMO_SSGA_BUDGET} T evaluations per configuration (the "
+                "paper: 1000 T). A small run: the README's results come from the papers' 4 x 35 takes")
+    return DemoResult(out, report / "report.md", recorded, results, time.perf_counter() - started, settings,
+                      stages)
