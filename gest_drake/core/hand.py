@@ -493,8 +493,9 @@ class HandTracker:
             raise InvalidArgument("guide_radius", "must be at least 1 with guide_eps > 0")
         self.colour = colour or ColourModel.skin()
         self.seed = int(seed)
-        # The face calibrates the default skin model only: a glove's or a user's own model stays as given.
-        self._calibrate = colour is None
+        # The face calibrates a skin model (ColourModel.skin(), given or by default) only: a glove's or a
+        # model calibrated elsewhere stays as given.
+        self._calibrate = self.colour.name == "skin"
         # face_prior False says the scene has no face (the robot the automated observer watches): no search
         self._face_detector = FaceDetector() if c.face_detector and c.face_prior else None
         angles = np.arange(c.n_rays) * 2 * np.pi / c.n_rays
