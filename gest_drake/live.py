@@ -32,6 +32,8 @@ class LiveSummary:
         frames: frames imitated; delivered: frames the camera delivered; dropped: delivered - frames
             (superseded before the diagram could take them).
         seconds: wall time; lag_s: per imitated frame, delivery to the outputs (seconds).
+        camera_frames: per imitated frame, its number among the frames the camera delivered (gaps:
+            dropped frames).
         verdicts: every change of the verdict: dicts of frame (imitated frame index), time_s (since the
             start), gesture (0 = unidentified), name, som_node.
         gesture, gesture_name: the last verdict; stopped_by: "end of stream", "frame limit" or "interrupt".
@@ -42,6 +44,7 @@ class LiveSummary:
     dropped: int
     seconds: float
     lag_s: np.ndarray
+    camera_frames: np.ndarray
     verdicts: list = field(default_factory=list)
     gesture: int = 0
     gesture_name: str = "unidentified"
@@ -93,6 +96,7 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
     gesture_port = diagram.GetOutputPort("gesture")
     source = built.source_port.get_system()
     delivered_port = source.GetOutputPort("capture_time")
+    number_port = source.GetOutputPort("frame_index")
     source_context = source.GetMyContextFromRoot(context)
     interrupted = threading.Event()
     previous_handler = None
@@ -104,7 +108,7 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
 
         previous_handler = signal.signal(signal.SIGINT, stop)
     started = time.monotonic()
-    lags, verdicts, last = [], [], None
+    lags, numbers, verdicts, last = [], [], [], None
     stopped_by = "end of stream"
     frames = 0
     try:
@@ -113,6 +117,7 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
             if status.reason() == status.ReturnReason.kReachedTerminationCondition or interrupted.is_set():
                 break
             lags.append(time.monotonic() - delivered_port.Eval(source_context)[0])
+            numbers.append(int(number_port.Eval(source_context)[0]))
             gesture, node, _ = (float(v) for v in gesture_port.Eval(context))
             if last is None or int(gesture) != last:
                 last = int(gesture)
@@ -132,6 +137,7 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
         camera.stop()
     delivered = camera.frames.delivered
     return LiveSummary(frames=frames, delivered=delivered, dropped=delivered - frames,
-                       seconds=time.monotonic() - started, lag_s=np.array(lags), verdicts=verdicts,
+                       seconds=time.monotonic() - started, lag_s=np.array(lags), camera_frames=np.array(numbers, int),
+                       verdicts=verdicts,
                        gesture=last or 0, gesture_name=GESTURE_NAMES.get(last or 0, "unidentified"),
                        stopped_by=stopped_by)

@@ -205,8 +205,10 @@ class NewestFrame:
 
     def newer_than(self, index: int):
         """The newest frame (index, H x W x 3 RGB, monotonic delivery time) if newer than ``index``,
-        waiting for one; None once the stream has ended or a stop was requested."""
+        waiting for one; None once the stream has ended or a stop was requested. The frame read on
+        opening (to learn the size) is old by the time a diagram asks: never handed out."""
         self.start()
+        index = max(index, 0)
         with self._condition:
             while not self.stop_requested and self._newest[0] <= index and not self.ended:
                 self._condition.wait(0.1)
@@ -294,18 +296,21 @@ class LiveCamera:
 
 
 class FakeCapture:
-    """A stand-in for ``cv2.VideoCapture`` delivering frames at a set rate, as a camera does: ``read()``
-    waits until the next frame is due (frame n at n / fps seconds after the first read), then returns
-    it (BGR); after the last frame it returns (False, None), or it starts again with ``loop``.
+    """A stand-in for ``cv2.VideoCapture`` delivering frames at a set rate, as a camera does: frame n is
+    due n / fps seconds after the first read; ``read()`` waits for the next frame if it is not due yet,
+    and returns the frame due now if the caller is late (the ones in between are gone), as BGR. After
+    the last frame it returns (False, None), or it starts again with ``loop``.
 
     Args:
         frames: T x H x W x 3 uint8 RGB frames, or a video file's path (read whole: keep it short).
         fps: the delivery rate.
         loop: start again after the last frame.
+        limit: end after delivering this many frames (None: no limit).
         clock, sleep: time functions (tests may replace them).
     """
 
-    def __init__(self, frames, fps: float = 30.0, loop: bool = False, clock=time.monotonic, sleep=time.sleep):
+    def __init__(self, frames, fps: float = 30.0, loop: bool = False, limit: int | None = None,
+                 clock=time.monotonic, sleep=time.sleep):
         import cv2
 
         if isinstance(frames, (str, os.PathLike)):
@@ -313,8 +318,9 @@ class FakeCapture:
 
             frames = read_video(frames)
         self._frames = [cv2.cvtColor(np.ascontiguousarray(f), cv2.COLOR_RGB2BGR) for f in np.asarray(frames)]
-        self._fps, self._loop = float(fps), bool(loop)
+        self._fps, self._loop, self._limit = float(fps), bool(loop), limit
         self._clock, self._sleep = clock, sleep
+        self.delivered = 0
         self._next = 0
         self._start = None
         self._open = True
@@ -323,17 +329,22 @@ class FakeCapture:
         return self._open
 
     def read(self):
-        if not self._open or (self._next >= len(self._frames) and not self._loop):
+        if not self._open or (self._limit is not None and self.delivered >= self._limit):
             return False, None
         now = self._clock()
         if self._start is None:
             self._start = now
-        due = self._start + self._next / self._fps
+        # The frame due now; frames that fell due while nobody read are gone, as with a camera.
+        due_now = int(np.floor((now - self._start) * self._fps + 1e-9))
+        index = max(self._next, due_now)
+        if index >= len(self._frames) and not self._loop:
+            return False, None
+        due = self._start + index / self._fps
         if due > now:
             self._sleep(due - now)
-        frame = self._frames[self._next % len(self._frames)]
-        self._next += 1
-        return True, frame.copy()
+        self._next = index + 1
+        self.delivered += 1
+        return True, self._frames[index % len(self._frames)].copy()
 
     def get(self, prop: int) -> float:
         import cv2

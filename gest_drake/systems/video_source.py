@@ -7,6 +7,7 @@ sources that add them to a diagram (and the simulated demonstrator's camera).
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -159,6 +160,18 @@ class VideoSource(LeafSystem):
         return EventStatus.Succeeded()
 
 
+@dataclass(frozen=True)
+class _Latched:
+    """The frame a live source holds: its RGB pixels, number and delivery time."""
+
+    rgb: np.ndarray
+    index: int
+    captured: float
+
+    def __deepcopy__(self, memo) -> "_Latched":
+        return self  # never modified in place (Drake deep-copies abstract state on every update)
+
+
 class LiveCameraSource(LeafSystem):
     """The newest frame of a live camera, taken once per frame period.
 
@@ -177,8 +190,9 @@ class LiveCameraSource(LeafSystem):
     def __init__(self, camera, fps: float, width: int, height: int):
         super().__init__()
         self._camera = camera
-        blank = _to_image(np.zeros((height, width, 3), np.uint8))
-        self._latched = self.DeclareAbstractState(AbstractValue.Make((blank, -1, 0.0)))
+        self._latched = self.DeclareAbstractState(
+            AbstractValue.Make(_Latched(np.zeros((height, width, 3), np.uint8), -1, 0.0)))
+        self._held: tuple[int, ImageRgba8U] | None = None  # the latched frame as an image
         state = {self.abstract_state_ticket(self._latched)}
         self.DeclareAbstractOutputPort("image", lambda: AbstractValue.Make(ImageRgba8U(width, height)),
                                        self._calc_image, prerequisites_of_calc=state)
@@ -189,21 +203,24 @@ class LiveCameraSource(LeafSystem):
 
     def _take(self, context, state):
         held = context.get_abstract_state(self._latched).get_value()
-        newest = self._camera.newer_than(held[1])
+        newest = self._camera.newer_than(held.index)
         if newest is None:
             return EventStatus.ReachedTermination(self, "the camera stopped")
         index, rgb, captured = newest
-        state.get_mutable_abstract_state(self._latched).set_value((_to_image(rgb), index, captured))
+        state.get_mutable_abstract_state(self._latched).set_value(_Latched(rgb, index, captured))
         return EventStatus.Succeeded()
 
     def _latched_value(self, context):
         return context.get_abstract_state(self._latched).get_value()
 
     def _calc_image(self, context, output) -> None:
-        output.set_value(self._latched_value(context)[0])
+        latched = self._latched_value(context)
+        if self._held is None or self._held[0] != latched.index:
+            self._held = (latched.index, _to_image(latched.rgb))
+        output.set_value(self._held[1])
 
     def _calc_index(self, context, output) -> None:
-        output.SetAtIndex(0, self._latched_value(context)[1])
+        output.SetAtIndex(0, self._latched_value(context).index)
 
     def _calc_capture_time(self, context, output) -> None:
-        output.SetAtIndex(0, self._latched_value(context)[2])
+        output.SetAtIndex(0, self._latched_value(context).captured)
