@@ -15,12 +15,12 @@ from gest_drake.demonstrator import render_take, sample_take
 from gest_drake.demonstrator.gestures import GESTURE_NAMES
 from gest_drake.demonstrator.take import take_seed
 from gest_drake.diagrams import build_perception_diagram, run_perception
-from gest_drake.systems.video_source import VideoSource
+from gest_drake.sources import FrameArray
 
 
 def main(gesture: int) -> None:
     take = render_take(sample_take("example", gesture, "validation", take_seed(0, gesture, 0)))
-    perception = build_perception_diagram(VideoSource(take.frames, take.spec.fps))
+    perception = build_perception_diagram(FrameArray(take.frames, take.spec.fps))
     observed = run_perception(perception, progress=True)
     found = observed["found"]
     error = np.linalg.norm(observed["centroid"] - take.truth["hand_px"], axis=1)[found]

@@ -285,6 +285,76 @@ def bench_tracker_real() -> list[BenchRow]:
     return rows
 
 
+def long_video(path: str, seconds: float = 300.0, size=(640, 480), fps: float = 30.0) -> int:
+    """Writes a long colour video (Motion-JPEG) for the memory benchmark: a rendered rotating take at
+    ``size`` played forwards and backwards, over and over, for ``seconds``. Returns its frame count."""
+    import cv2
+
+    frames = _rendered_take(*size).frames
+    cycle = np.concatenate([frames, frames[::-1]])
+    count = int(round(seconds * fps))
+    writer = cv2.VideoWriter(path, cv2.CAP_OPENCV_MJPEG, cv2.VideoWriter_fourcc(*"MJPG"), fps, tuple(size))
+    try:
+        for k in range(count):  # frame by frame: the benchmark itself must not hold the video
+            writer.write(cv2.cvtColor(cycle[k % len(cycle)], cv2.COLOR_RGB2BGR))
+    finally:
+        writer.release()
+    return count
+
+
+# Run in the measured process: the command, then its own peak resident memory (VmHWM, Linux). The
+# rusage of a child is no good here: Linux counts the parent's memory at fork into the child's maxrss.
+_MEASURED = """
+import sys
+from gest_drake.cli import main
+status = main(sys.argv[1:])
+peak = next(line.split()[1] for line in open("/proc/self/status") if line.startswith("VmHWM:"))
+print("peak_kb", peak, file=sys.stderr)
+sys.exit(status)
+"""
+
+
+def _peak_rss_mb(arguments: list[str]) -> float:
+    """Peak resident memory (MB) of ``gest-drake ARGUMENTS`` run to its end in a process of its own."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _MEASURED, *arguments], stdout=subprocess.DEVNULL,
+                          stderr=subprocess.PIPE, text=True)
+    peaks = [line.split()[1] for line in done.stderr.splitlines() if line.startswith("peak_kb ")]
+    if done.returncode != 0 or not peaks:
+        raise RuntimeError(f"gest-drake {' '.join(arguments)} failed (exit {done.returncode}): "
+                           f"{done.stderr.strip().splitlines()[-1:] }")
+    return int(peaks[-1]) / 1024.0
+
+
+def bench_memory(seconds: float = 300.0) -> list[BenchRow]:
+    """Peak resident memory of ``gest-drake observe`` and ``gest-drake imitate`` (visuo-motor, a small
+    model) on a ``seconds``-long 640x480 video at 30 fps, each in a process of its own; beside them
+    the same commands on a tenth of it, to show memory does not grow with the length. Takes a few
+    minutes per command on 2 cores (perception at 640x480)."""
+    from gest_drake.demonstrator.dataset import write_dataset
+    from gest_drake.training import train_model
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="gest-drake-bench-") as folder:
+        write_dataset(os.path.join(folder, "dataset"), per_gesture=2, train_per_gesture=1, progress=False)
+        model = os.path.join(folder, "model")
+        train_model(os.path.join(folder, "dataset"), model, progress=False)
+        for length in (seconds / 10, seconds):
+            video = os.path.join(folder, f"long_{int(length)}s.avi")
+            count = long_video(video, length)
+            label = f"{length / 60:g} min 640x480 ({count} frames)" if length >= 60 else \
+                f"{length:g} s 640x480 ({count} frames)"
+            rows.append(BenchRow("memory", f"peak RSS, gest-drake observe, {label}",
+                                 _peak_rss_mb(["observe", video, "--out", os.path.join(folder, "o.npz")]), "MB"))
+            rows.append(BenchRow("memory", f"peak RSS, gest-drake imitate, {label}",
+                                 _peak_rss_mb(["imitate", video, "--model", model, "--mode", "visuomotor",
+                                               "--no-knowledge"]), "MB"))
+            os.remove(video)
+    return rows
+
+
 # Every suite is called with the CLI's --jobs; only the dataset suite runs in parallel, the others
 # measure one core on purpose (per-frame costs).
 SUITES = {
@@ -294,6 +364,7 @@ SUITES = {
     "imitation": lambda jobs=None: bench_imitation(),
     "dataset": lambda jobs=None: bench_dataset(jobs=jobs),
     "tracker-real": lambda jobs=None: bench_tracker_real(),  # not a speed: accuracy on the real clips
+    "memory": lambda jobs=None: bench_memory(),  # not a speed: peak memory on a 5-minute video
 }
 
 

@@ -132,10 +132,19 @@ class DemonstratorCamera:
         return camera_pose(self.spec)
 
     def add_to(self, builder):
+        from pydrake.common.value import AbstractValue
+        from pydrake.systems.primitives import ZeroOrderHold
+        from pydrake.systems.sensors import ImageRgba8U
+
         from gest_drake.demonstrator.scene import build_demonstrator_diagram
 
         demonstrator = builder.AddNamedSystem("demonstrator", build_demonstrator_diagram(self.spec).diagram)
-        return demonstrator.GetOutputPort("color_image")
+        # Frame k is the scene at t_k = k / fps, as the take's video holds it (the stages after the
+        # source take it later within the frame period, gest_drake.systems.timing).
+        hold = builder.AddNamedSystem("frame_hold", ZeroOrderHold(1.0 / self.fps,
+                                                                  AbstractValue.Make(ImageRgba8U(*self.size))))
+        builder.Connect(demonstrator.GetOutputPort("color_image"), hold.get_input_port())
+        return hold.get_output_port()
 
 
 # ------------------------------------------------------------------------------------------- live camera

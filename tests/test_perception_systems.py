@@ -14,7 +14,7 @@ from gest_drake.demonstrator.take import sample_take, take_seed
 from gest_drake.diagrams import build_perception_diagram, run_perception
 from gest_drake.systems.perception import (AffineFlow, FlowField, HandSegmenter, MotionHistoryImage, SegmentedFrames,
                                            TunedNeurons)
-from gest_drake.systems.video_source import VideoSource
+from gest_drake.sources import FrameArray
 
 W, H = 64, 48
 
@@ -103,7 +103,7 @@ def rotating_take():
 
 def test_whole_perception_diagram_runs_a_video_end_to_end(rotating_take):
     take = rotating_take
-    perception = build_perception_diagram(VideoSource(take.frames, take.spec.fps))
+    perception = build_perception_diagram(FrameArray(take.frames, take.spec.fps))
     result = run_perception(perception, keep_mst=True)
     T = len(take.frames)
     assert result["theta"].shape == (T, 6) and result["histogram"].shape == (T, 36)
