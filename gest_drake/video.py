@@ -248,3 +248,38 @@ class VideoFrames:
     def __del__(self):
         if getattr(self, "_capture", None) is not None:
             self._capture.release()
+
+
+# Largest frames a job reads (4K UHD): beyond it the perception's working set alone outgrows a laptop.
+MAX_VIDEO_SIZE = (3840, 2160)
+
+
+def check_video_file(path: os.PathLike | str, argument: str | None = "video") -> tuple[int, int, int]:
+    """Checks a video given by the user before any work: a readable file and frames within
+    :data:`MAX_VIDEO_SIZE` (the jobs stream its frames, see :class:`VideoFrames`, so its length is free).
+
+    Returns:
+        (width, height, frame count as the file declares it; 0 when it declares none).
+
+    Raises:
+        InvalidArgument (with ``argument``) or GestDrakeError: one line naming ``path``.
+    """
+    from gest_drake.errors import InvalidArgument
+    from gest_drake.store import check_input_file
+
+    path = check_input_file(path, argument, "video file")
+
+    def refuse(problem: str) -> GestDrakeError:
+        return InvalidArgument(argument, problem) if argument else GestDrakeError(problem)
+
+    capture = cv2.VideoCapture(str(path))
+    try:
+        if not capture.isOpened():
+            raise refuse(f"{path} is not a readable video (truncated or corrupt?)")
+        width, height = int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)), int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        count = max(0, int(capture.get(cv2.CAP_PROP_FRAME_COUNT)))
+    finally:
+        capture.release()
+    if width > MAX_VIDEO_SIZE[0] or height > MAX_VIDEO_SIZE[1]:
+        raise refuse(f"{path} has {width}x{height} frames; at most {MAX_VIDEO_SIZE[0]}x{MAX_VIDEO_SIZE[1]} are read")
+    return width, height, count

@@ -29,7 +29,7 @@ from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE
 from gest_drake.demonstrator.take import (DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_negative_take, sample_take,
                                           take_seed)
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.parallel import map_in_processes
+from gest_drake.parallel import available_memory_bytes, map_in_processes
 from gest_drake.store import (load_npz, prepare_output_folder, read_json_object, remove_stale_temps, save_npz_atomic,
                               write_json_atomic)
 from gest_drake.video import DEFAULT_CODEC, read_video, write_video
@@ -41,20 +41,10 @@ PREVIEW = "preview.png"  # gest_drake.demonstrator.preview: a contact sheet of t
 VIDEO_DIR = "videos"
 TRUTH_DIR = "truth"
 VIDEO_EXTENSION = ".avi"
-PAPER_PER_GESTURE = 35  # seed 000, section 2: 35 videos per gesture ...
-PAPER_TRAIN_PER_GESTURE = 12  # ... of which 12 for training and 23 for validation
-
-# Bounds of the settings (README, "Dataset format"), checked before anything is written. Below 64x48 the
-# receptive-field grid and the tracker have too few pixels; below 10 fps a take is shorter than the
-# motion history's five-frame memory; above them rendering memory and time grow without new insight.
-MAX_TAKES = 1000  # per gesture, and of random motion
-MIN_SIZE = (64, 48)
-MAX_SIZE = (1920, 1080)
-FPS_RANGE = (10.0, 120.0)
-# Bytes held per pixel of a take's frame while it renders and is written: RGB frames, the renderer's
-# RGBA and label images, the hand masks and their compression. Measured: the peak RSS of rendering and
-# writing one 88-frame take at 320x240 grew by 184 MB, 27 bytes per pixel and frame; rounded up.
-RENDER_BYTES_PER_PIXEL = 32
+# The bounds of the settings live in gest_drake.bounds (light enough for the command line to check
+# them while parsing); they are re-exported here.
+from gest_drake.bounds import (FPS_RANGE, MAX_SIZE, MAX_TAKES, MIN_SIZE, PAPER_PER_GESTURE,  # noqa: E402
+                               PAPER_TRAIN_PER_GESTURE, RENDER_BYTES_PER_PIXEL, parse_size)
 
 
 @dataclass(frozen=True)
@@ -124,32 +114,6 @@ class DatasetSummary:
     out_dir: Path
 
 
-def parse_size(size) -> tuple[int, int]:
-    """Reads a video size given as ``"WIDTHxHEIGHT"`` or as a (width, height) pair of ints, within
-    :data:`MIN_SIZE` and :data:`MAX_SIZE`.
-
-    Raises:
-        InvalidArgument: for anything else (``"0x0"``, ``"abc"``, ``(160,)``, ``"8x8"``, ...).
-    """
-    allowed = f"from {MIN_SIZE[0]}x{MIN_SIZE[1]} to {MAX_SIZE[0]}x{MAX_SIZE[1]}"
-    problem = f"must be WIDTHxHEIGHT in pixels, {allowed}, such as 160x120, not {size!r}"
-    if isinstance(size, str):
-        parts = size.lower().split("x")
-        if len(parts) != 2 or not all(part.strip().isdigit() for part in parts):
-            raise InvalidArgument("size", problem)
-        width, height = (int(part) for part in parts)
-    else:
-        try:
-            width, height = size
-        except (TypeError, ValueError):
-            raise InvalidArgument("size", problem) from None
-        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (width, height)):
-            raise InvalidArgument("size", problem)
-    if not (MIN_SIZE[0] <= width <= MAX_SIZE[0] and MIN_SIZE[1] <= height <= MAX_SIZE[1]):
-        raise InvalidArgument("size", f"{width}x{height} is outside the sizes allowed, {allowed}")
-    return int(width), int(height)
-
-
 def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InvalidArgument(name, f"must be a whole number, not {value!r}")
@@ -158,18 +122,6 @@ def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> 
     if maximum is not None and value > maximum:
         raise InvalidArgument(name, f"must be at most {maximum}, not {value}")
     return int(value)
-
-
-def available_memory_bytes() -> int | None:
-    """Memory available to new work (Linux: /proc/meminfo MemAvailable), or None where unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as info:
-            for line in info:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
 
 
 def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
@@ -183,14 +135,15 @@ def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
     """
     if not takes:
         return 0
-    longest = sorted((spec.num_frames for spec in takes), reverse=True)[:jobs]
-    spec = takes[0]
-    needed = sum(longest) * spec.width * spec.height * RENDER_BYTES_PER_PIXEL
+    # Takes may differ in size and rate (mixed_format): the jobs largest ones at once, pixels x frames.
+    largest = sorted(takes, key=lambda spec: spec.num_frames * spec.width * spec.height, reverse=True)[:jobs]
+    needed = sum(spec.num_frames * spec.width * spec.height for spec in largest) * RENDER_BYTES_PER_PIXEL
     available = available_memory_bytes()
     if available is not None and needed > 0.8 * available:
+        spec = largest[0]
         raise InvalidArgument("size", f"{spec.width}x{spec.height} at {spec.fps:g} fps needs about "
-                                      f"{needed / 2**30:.1f} GiB to render {len(longest)} take(s) at once "
-                                      f"(--jobs {jobs}; the longest has {longest[0]} frames), and "
+                                      f"{needed / 2**30:.1f} GiB to render {len(largest)} take(s) at once "
+                                      f"(--jobs {jobs}; the largest has {spec.num_frames} frames), and "
                                       f"{available / 2**30:.1f} GiB are available: lower --size, --fps or --jobs")
     return needed
 
@@ -221,7 +174,7 @@ def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int =
                                      f"not {fps:g}")
     if not (isinstance(codec, str) and len(codec) == 4):
         raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
-    negatives = _check_count("negatives", negatives, 0)
+    negatives = _check_count("negatives", negatives, 0, MAX_TAKES)
     if mixed_format and not realism:
         raise InvalidArgument("mixed_format", "needs realism (the webcam look): use both")
     return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec,

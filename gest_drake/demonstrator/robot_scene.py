@@ -35,9 +35,9 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import RgbdSensor
 
 from gest_drake.core.camera import intrinsics, project
-from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER, clutter_sdf, demonstrator_sdf
+from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER, demonstrator_sdf
 from gest_drake.demonstrator.scene import (RenderedTake, add_take_cameras, add_take_renderers,
-                                           camera_pose, render_frames)
+                                           camera_pose, render_frames, take_room_sdf)
 from gest_drake.demonstrator.take import TakeSpec
 from gest_drake.errors import InvalidArgument
 from gest_drake.robot.kinematics import BASE_BODY, END_EFFECTOR_FRAME, position_indices, resolve_base_pose
@@ -150,7 +150,7 @@ def _robot_plant(spec: TakeSpec, X_WB: np.ndarray, scene_graph: SceneGraph | Non
     (instance,) = parser.AddModelsFromString(imitator_with_mitt_sdf(spec.hand_rgb), "sdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_BODY, instance), RigidTransform(X_WB))
     if scene_graph is not None:
-        parser.AddModelsFromString(clutter_sdf(spec.clutter, spec.background_rgb), "sdf")
+        parser.AddModelsFromString(take_room_sdf(spec), "sdf")  # a realistic take's furnished room too
     plant.Finalize()
     # The trajectory feeds the plant's positions directly: they must be the arm's joints in JOINT_NAMES order.
     if plant.num_positions() != len(JOINT_NAMES) or not np.array_equal(
@@ -233,13 +233,16 @@ def imitation_kinematic_truth(spec: TakeSpec, trajectory, X_WB=None, built: Robo
     )
 
 
-def render_imitation(spec: TakeSpec, trajectory, X_WB=None) -> RenderedTake:
+def render_imitation(spec: TakeSpec, trajectory, X_WB=None, truth: bool = True) -> RenderedTake:
     """Renders the imitator playing ``trajectory`` (one configuration per frame) as ``spec``'s camera sees it.
 
     Args:
         spec: the take imitated (camera, room, lights, sensor noise, hand colour).
         trajectory: (T, 6) joint angles, radians, JOINT_NAMES order; T frames are rendered.
         X_WB: the robot's base pose; None: at the demonstrator's right shoulder.
+        truth: also render the label images and compute the truth; False: the colour frames alone (the
+            automated observer's input; the label renders cost half as much again as the colour ones),
+            truth then empty.
 
     Returns:
         A RenderedTake: frames (T x H x W x 3 uint8 RGB with sensor noise) and truth: the arrays of
@@ -248,6 +251,14 @@ def render_imitation(spec: TakeSpec, trajectory, X_WB=None) -> RenderedTake:
         (T bool: not occluded and not cut by the image border).
     """
     built = build_robot_camera_diagram(spec, trajectory, X_WB)
+    if not truth:
+        context = built.diagram.CreateDefaultContext()
+        colour = built.diagram.GetOutputPort("color_image")
+        frames = np.empty((len(built.times), spec.height, spec.width, 3), np.uint8)
+        for k, t in enumerate(built.times):
+            context.SetTime(float(t))
+            frames[k] = colour.Eval(context).data[:, :, :3]
+        return RenderedTake(spec, frames, {})
     frames, hand = render_frames(built.diagram, built.times, spec.height, spec.width)
     truth = imitation_kinematic_truth(spec, None, built=built)
     truth.update(hand)
