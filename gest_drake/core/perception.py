@@ -29,10 +29,12 @@ COLOUR_MODELS: dict[str, Callable[[], ColourModel]] = {"skin": ColourModel.skin,
 
 
 def ssga1_tracker(config: "PerceptionConfig", source_name: str = ""):
-    """The default tracker: SSGA-1 with the config's hand settings, colour model and seed."""
+    """The default tracker: SSGA-1 with the config's hand settings, colour model and seed ("skin" is the
+    tracker's own default skin model, which it may calibrate on the person's face)."""
     from gest_drake.core.tracking import SSGA1Tracker
 
-    return SSGA1Tracker(config.hand, config.colour_model(), config.seed)
+    colour = None if isinstance(config.colour, str) and config.colour == "skin" else config.colour_model()
+    return SSGA1Tracker(config.hand, colour, config.seed)
 
 
 def mask_tracker_of_take(config: "PerceptionConfig", source_name: str):
@@ -48,7 +50,9 @@ class PerceptionConfig:
 
     Attributes:
         hand: the SSGA-1 tracker's settings (gest_drake.core.hand.HandConfig).
-        colour: "skin", "glove" or a gest_drake.core.hand.ColourModel (e.g. a calibrated one).
+        colour: "skin" (the tracker's default skin model, which SSGA-1 calibrates on the person's face
+            where it finds one), "glove" (the paper's blue glove) or a gest_drake.core.hand.ColourModel
+            (used as it is).
         flow: the affine flow's settings (gest_drake.core.flow.FlowConfig).
         neurons: receptive fields and tuning (gest_drake.core.neurons.NeuronConfig).
         mhi_duration: the motion history's memory, frames (seed 000: 5).
