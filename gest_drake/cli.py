@@ -525,9 +525,9 @@ def _add_evaluate(subparsers) -> None:
     parser = subparsers.add_parser(
         "evaluate", help="score imitation and recognition on a dataset's validation takes, beside the papers",
         description="Every validation take of DATASET, both imitation modes (visuomotor, trajectory), both "
-                    "presets (MODEL_DIR's, and the other one trained here on the same training takes): the "
-                    "seed 000 Table 1 indicators of the end effector's path (and of the demonstrator's hand as "
-                    "the ceiling), an automated observer in place of the poll (the imitation rendered by the "
+                    "presets (MODEL_DIR's, and the other one trained here on the same training takes): "
+                    "Nope et al.'s Table 1 indicators of the end effector's path (and of the demonstrator's "
+                    "hand as the ceiling), an automated observer in place of the poll (the imitation rendered by the "
                     "take's camera and recognised by the same perception and classifier: Tables 2 and 3), "
                     "GRNN joint errors, recognition of the demonstrations (random motion should be "
                     "unidentified) and SSGA-2 statistics. Writes REPORT_DIR/report.md, results.json and PNG "
@@ -570,7 +570,7 @@ def summary_lines(results: dict, out) -> str:
     lines = []
     for preset in ("default", "paper"):
         section = results["presets"][preset]
-        parts = [f"{preset:7s}: demonstrations recognised {100 * section['human_accuracy']:.0f}%"]
+        parts = [f"{preset + ' preset':14s}: demonstrations recognised {100 * section['human_accuracy']:.0f}%"]
         if section["random_unidentified"] is not None:
             parts.append(f"random motion unidentified {100 * section['random_unidentified']:.0f}%")
         for mode in ("visuomotor", "trajectory"):
@@ -581,7 +581,7 @@ def summary_lines(results: dict, out) -> str:
                 text += f", observer recognises {np.mean(list(recognition.values())):.0f}%"
             parts.append(text)
         lines.append("; ".join(parts))
-    lines.append(f"paper: indicator mean {results['paper']['mean']:.1f}, poll recognition "
+    lines.append(f"published (Nope et al.): indicator mean {results['paper']['mean']:.1f}, poll recognition "
                  f"{sum(results['paper']['recognition'].values()) / 4:.1f}%")
     lines.append(f"report: {Path(out) / 'report.md'}")
     return "\n".join(lines)
@@ -595,8 +595,8 @@ def _add_figure(subparsers) -> None:
     from gest_drake.figures import POPULATIONS
 
     parser = subparsers.add_parser(
-        "figure", help="draw a figure of the papers for a video (neurons: seed 000's Figure 1)",
-        description="neurons: runs the perception diagram on VIDEO up to frame N and draws seed 000's "
+        "figure", help="draw a figure of the papers for a video (neurons: Nope et al.'s Figure 1)",
+        description="neurons: runs the perception diagram on VIDEO up to frame N and draws Nope et al.'s "
                     "Figure 1 for that frame: 3 rings (slow to fast speeds, inside out) x 12 angles "
                     "(0 degrees on the right, counterclockwise) of neuron response maps, the frame with "
                     "the hand outline in the centre.",
