@@ -11,8 +11,8 @@ import sys
 
 import numpy as np
 
+from gest_drake.core.gestures import GESTURES
 from gest_drake.demonstrator import render_take, sample_take
-from gest_drake.demonstrator.gestures import GESTURE_NAMES
 from gest_drake.demonstrator.take import take_seed
 from gest_drake.diagrams import build_perception_diagram, run_perception
 from gest_drake.systems.video_source import VideoSource
@@ -25,7 +25,7 @@ def main(gesture: int) -> None:
     found = observed["found"]
     error = np.linalg.norm(observed["centroid"] - take.truth["hand_px"], axis=1)[found]
     angle = 30 * int(observed["histogram"].mean(axis=0).reshape(3, 12).sum(axis=0).argmax())
-    print(f"gesture {gesture} ({GESTURE_NAMES[gesture]}): {len(found)} frames, hand found on {found.mean():.0%}, "
+    print(f"gesture {gesture} ({GESTURES.name(gesture)}): {len(found)} frames, hand found on {found.mean():.0%}, "
           f"median centroid error {np.median(error):.2f} px, dominant MST pattern angle {angle} deg")
 
 

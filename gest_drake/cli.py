@@ -17,6 +17,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from gest_drake import __version__
+from gest_drake.core.gestures import GESTURES
+from gest_drake.core.presets import DEFAULT, MODE_NAMES, MODES, PRESET_NAMES, PRESETS, VISUOMOTOR, mode_of
 from gest_drake.errors import GestDrakeError, InvalidArgument
 
 PROG = "gest-drake"
@@ -26,8 +28,7 @@ EXIT_INTERRUPTED = 130
 DESCRIPTION = """\
 Robot imitation of human arm gestures from monocular video, as a Drake systems diagram.
 
-A person (here: a simulated demonstrator) performs one of four gestures -- greeting, fanning,
-rotating, closer/away -- in front of a camera. The pipeline segments the hand, measures its affine
+A person (here: a simulated demonstrator) performs one of {count} gestures -- {names} -- in front of a camera. The pipeline segments the hand, measures its affine
 optical flow, feeds motion-tuned neurons and a motion history image, recognises the gesture (SNN +
 SOM), makes a simulated 6-DOF arm imitate it (frame by frame with a GRNN, or as a trajectory planned
 by SSGA-2 from a knowledge database) and scores the imitation beside the papers' tables. After Nope et al.,
@@ -60,14 +61,14 @@ def _add_dataset(subparsers) -> None:
 
     parser = subparsers.add_parser(
         "dataset", help="render a dataset of simulated gesture videos with ground truth",
-        description="Render takes of the simulated demonstrator performing gestures 1-4 (and random "
+        description=f"Render takes of the simulated demonstrator performing gestures {GESTURES.describe()} (and random "
                     "motion) into OUT_DIR: manifest.json, videos/<id>.avi and truth/<id>.npz (joint angles, "
                     "hand position, size and mask per frame). Every file is written atomically; running "
                     "the same command again skips complete takes, so an interrupted run resumes.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("out_dir", metavar="OUT_DIR", help="dataset folder (created if missing)")
     parser.add_argument("--per-gesture", type=int, metavar="N", default=dataset.PAPER_PER_GESTURE,
-                        help="takes of each of the four gestures")
+                        help=f"takes of each of the {len(GESTURES)} gestures")
     parser.add_argument("--train-per-gesture", type=int, metavar="N", default=dataset.PAPER_TRAIN_PER_GESTURE,
                         help="how many of them are for training (the rest validate)")
     parser.add_argument("--random", type=int, metavar="N", default=0, help="extra validation takes of random motion")
@@ -184,7 +185,7 @@ def _run_observe(args: argparse.Namespace) -> int:
 def _add_demo(subparsers) -> None:
     parser = subparsers.add_parser(
         "demo", help="the whole job on built-in defaults: dataset, training, evaluation, HTML recordings",
-        description="Renders a small dataset of the simulated demonstrator (4 gestures x 8 takes and 4 takes "
+        description=f"Renders a small dataset of the simulated demonstrator ({len(GESTURES)} gestures x 8 takes and 4 takes "
                     "of random motion), trains the default preset, evaluates both presets and both imitation "
                     "modes with the automated observer (report.md beside the papers' tables), and records one "
                     "trajectory-mode imitation per gesture to a self-contained HTML file. A few minutes on "
@@ -231,7 +232,7 @@ def _add_train(subparsers) -> None:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("dataset", metavar="DATASET", help="a dataset folder (gest-drake dataset)")
     parser.add_argument("--out", required=True, metavar="MODEL_DIR", help="model folder to write")
-    parser.add_argument("--preset", choices=["paper", "default"], default="default", help="feature preset")
+    parser.add_argument("--preset", choices=PRESET_NAMES, default=DEFAULT.name, help="feature preset")
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
                         help="videos observed in parallel (does not change the result)")
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the trackers and the SOM")
@@ -271,7 +272,7 @@ def _add_imitate(subparsers) -> None:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("video", metavar="VIDEO", help="a colour video file")
     parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
-    parser.add_argument("--mode", choices=["visuomotor", "trajectory"], default="visuomotor", help="imitation mode")
+    parser.add_argument("--mode", choices=MODE_NAMES, default=VISUOMOTOR.name, help="imitation mode")
     parser.add_argument("--html", metavar="FILE.html", help="write the Meshcat recording here")
     parser.add_argument("--meshcat", action="store_true",
                         help="show the arm live in Meshcat (prints its URL; waits for Enter before exiting)")
@@ -295,7 +296,7 @@ def _run_imitate(args: argparse.Namespace) -> int:
         meshcat = new_meshcat()
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     knowledge = None
-    if args.mode == "trajectory" and not args.no_knowledge:
+    if mode_of(args.mode).plans_trajectory and not args.no_knowledge:
         knowledge = KnowledgeBase(model.knowledge_path)
     try:
         result = imitate(args.video, model, mode=args.mode, html=args.html, meshcat=meshcat, knowledge=knowledge,
@@ -321,7 +322,7 @@ def _run_imitate(args: argparse.Namespace) -> int:
 def _add_evaluate(subparsers) -> None:
     parser = subparsers.add_parser(
         "evaluate", help="score imitation and recognition on a dataset's validation takes, beside the papers",
-        description="Every validation take of DATASET, both imitation modes (visuomotor, trajectory), both "
+        description=f"Every validation take of DATASET, both imitation modes ({', '.join(MODE_NAMES)}), both "
                     "presets (MODEL_DIR's, and the other one trained here on the same training takes): the "
                     "seed 000 Table 1 indicators of the end effector's path (and of the demonstrator's hand as "
                     "the ceiling), an automated observer in place of the poll (the imitation rendered by the "
@@ -356,21 +357,22 @@ def _run_evaluate(args: argparse.Namespace) -> int:
 def summary_lines(results: dict, out) -> str:
     """A few lines of what an evaluation found (printed by evaluate and demo)."""
     lines = []
-    for preset in ("default", "paper"):
-        section = results["presets"][preset]
-        parts = [f"{preset:7s}: demonstrations recognised {100 * section['human_accuracy']:.0f}%"]
+    for preset in PRESETS:
+        section = results["presets"][preset.name]
+        parts = [f"{preset.name:7s}: demonstrations recognised {100 * section['human_accuracy']:.0f}%"]
         if section["random_unidentified"] is not None:
             parts.append(f"random motion unidentified {100 * section['random_unidentified']:.0f}%")
-        for mode in ("visuomotor", "trajectory"):
-            table1 = section["modes"][mode]["table1"]
-            text = f"{mode} indicator mean {table1['mean']:.1f}" if table1["mean"] is not None else f"{mode}: n/a"
-            recognition = section["modes"][mode].get("observer_recognition")
+        for mode in MODES:
+            table1 = section["modes"][mode.name]["table1"]
+            text = (f"{mode.name} indicator mean {table1['mean']:.1f}" if table1["mean"] is not None
+                    else f"{mode.name}: n/a")
+            recognition = section["modes"][mode.name].get("observer_recognition")
             if recognition:
                 text += f", observer recognises {np.mean(list(recognition.values())):.0f}%"
             parts.append(text)
         lines.append("; ".join(parts))
     lines.append(f"paper: indicator mean {results['paper']['mean']:.1f}, poll recognition "
-                 f"{sum(results['paper']['recognition'].values()) / 4:.1f}%")
+                 f"{np.mean(list(results['paper']['recognition'].values())):.1f}%")
     lines.append(f"report: {Path(out) / 'report.md'}")
     return "\n".join(lines)
 
@@ -426,7 +428,11 @@ _COMMANDS: tuple[Callable, ...] = (_add_demo, _add_dataset, _add_train, _add_imi
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``gest-drake`` argument parser with every subcommand."""
-    parser = _Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG,
+    import textwrap
+
+    description = "\n\n".join(textwrap.fill(" ".join(paragraph.split()), 100) for paragraph in DESCRIPTION.format(
+        count=len(GESTURES), names=", ".join(GESTURES.names())).split("\n\n"))
+    parser = _Parser(prog=PROG, description=description, epilog=EPILOG,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     subparsers = parser.add_subparsers(title="commands", metavar="COMMAND", dest="command")

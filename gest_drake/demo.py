@@ -4,7 +4,8 @@
    takes of random motion).
 2. Train the default preset (GRNN visuo-motor map, SNN + SOM classifier).
 3. Evaluate: both presets, both imitation modes, the automated observer; report.md with the tables
-   beside the papers', results.json, plots.
+   beside the papers', results.json, plots. The training takes' observations of step 2 are handed on,
+   so every take is observed once per run.
 4. Imitate one validation take of each gesture in trajectory mode (SSGA-2 seeded from the knowledge
    database) and record each to a self-contained HTML file (Meshcat).
 
@@ -39,7 +40,9 @@ def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = 
     """Runs the demo into ``out_dir`` (see the module doc) and returns where everything is."""
     from gest_drake.demonstrator.dataset import write_dataset
     from gest_drake.evaluation import evaluate
-    from gest_drake.imitation import GESTURE_NAMES, imitate, new_meshcat
+    from gest_drake.core.gestures import GESTURES
+    from gest_drake.core.presets import DEFAULT, TRAJECTORY
+    from gest_drake.imitation import imitate, new_meshcat
     from gest_drake.knowledge import KnowledgeBase
     from gest_drake.training import dataset_takes, train_model
 
@@ -52,24 +55,28 @@ def run_demo(out_dir: os.PathLike | str = "gest-drake-demo", jobs: int | None = 
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     dataset, model_dir, report, html_dir = out / "dataset", out / "model", out / "report", out / "html"
-    log(f"[1/4] rendering the demo dataset into {dataset} ({4 * DEMO_PER_GESTURE + DEMO_RANDOM} takes)")
+    log(f"[1/4] rendering the demo dataset into {dataset} ({len(GESTURES) * DEMO_PER_GESTURE + DEMO_RANDOM} takes)")
     write_dataset(dataset, per_gesture=DEMO_PER_GESTURE, train_per_gesture=DEMO_TRAIN_PER_GESTURE,
                   random=DEMO_RANDOM, seed=seed, jobs=jobs, progress=progress)
     log(f"[2/4] training the default preset into {model_dir}")
-    model, _ = train_model(dataset, model_dir, preset="default", jobs=jobs, seed=seed, progress=progress)
+    model, train_observations = train_model(dataset, model_dir, preset=DEFAULT, jobs=jobs, seed=seed,
+                                            progress=progress)
     log(f"[3/4] evaluating both presets and both modes into {report}")
-    results = evaluate(dataset, model_dir, report, jobs=jobs, seed=seed, progress=progress)
+    # the training takes were observed just now, with the same seed: evaluate trains the other preset on
+    # those observations instead of observing every training take again
+    results = evaluate(dataset, model_dir, report, jobs=jobs, seed=seed, progress=progress,
+                       train_observations=train_observations)
     log(f"[4/4] imitating one take of each gesture, recorded to {html_dir}")
     html_dir.mkdir(exist_ok=True)
     validation = dataset_takes(dataset, "validation")
     recorded = {}
     with KnowledgeBase(model_dir / "knowledge.sqlite") as knowledge:
-        for gesture in (1, 2, 3, 4):
-            k = validation.labels.index(gesture)
-            path = html_dir / f"{GESTURE_NAMES[gesture]}.html"
+        for gesture in GESTURES:
+            k = validation.labels.index(gesture.id)
+            path = html_dir / f"{gesture.slug}.html"
             meshcat = new_meshcat()
-            result = imitate(validation.video_paths()[k], model, mode="trajectory", html=path, meshcat=meshcat,
+            result = imitate(validation.video_paths()[k], model, mode=TRAJECTORY, html=path, meshcat=meshcat,
                              knowledge=knowledge, seed=seed, progress=progress)
-            recorded[GESTURE_NAMES[gesture]] = dict(html=str(path), take=validation.ids[k],
+            recorded[gesture.slug] = dict(html=str(path), take=validation.ids[k],
                                                     recognised=result.gesture_name)
     return DemoResult(out, report / "report.md", recorded, results, time.perf_counter() - started)

@@ -12,6 +12,7 @@ from gest_drake.core.features import direction_distribution
 from gest_drake.core.flow import FlowConfig
 from gest_drake.core.hand import ColourModel, HandConfig
 from gest_drake.core.neurons import NeuronConfig
+from gest_drake.core.presets import VISUOMOTOR, Mode, mode_of
 from gest_drake.systems.perception import AffineFlow, HandSegmenter, MotionHistoryImage, TunedNeurons
 from gest_drake.systems.timing import frame_read_time
 from gest_drake.systems.video_source import VideoSource
@@ -196,7 +197,7 @@ class ImitationDiagram:
     arm: object
 
 
-def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor", trajectory=None,
+def build_imitation_diagram(source, model, meshcat=None, mode: Mode | str = VISUOMOTOR, trajectory=None,
                             X_WB=None, seed: int = 0) -> ImitationDiagram:
     """Perception -> GRNN visuo-motor map -> imitator arm (-> Meshcat), with the gesture classifier beside.
 
@@ -205,10 +206,11 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
             demonstrator's camera then replaces the video file in the same diagram.
         model: a trained gest_drake.model.GestureModel.
         meshcat: a pydrake Meshcat to draw the arm in, or None.
-        mode: "visuomotor": the arm follows the GRNN's joint angles frame by frame (seed 000);
-            "trajectory": the arm plays ``trajectory`` (T x 6, e.g. the SSGA-2 plan, seed 001) frame by
+        mode: a gest_drake.core.presets.Mode or its name. VISUOMOTOR: the arm follows the GRNN's joint
+            angles frame by frame (seed 000);
+            TRAJECTORY: the arm plays ``trajectory`` (T x 6, e.g. the SSGA-2 plan, seed 001) frame by
             frame, one configuration per video frame, while perception and the classifier run beside it.
-        trajectory: T x 6 joint angles for mode "trajectory".
+        trajectory: T x 6 joint angles for mode TRAJECTORY.
         X_WB: the arm's base pose (default: at the demonstrator's shoulder).
         seed: seed of the SSGA-1 tracker.
 
@@ -219,10 +221,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
     from gest_drake.systems.arm import add_arm, add_trajectory_player, joint_limits
     from gest_drake.systems.recognition import GestureClassifier, VisuomotorMap
 
-    if mode not in ("visuomotor", "trajectory"):
-        from gest_drake.errors import InvalidArgument
-
-        raise InvalidArgument("mode", f"must be 'visuomotor' or 'trajectory', not {mode!r}")
+    mode = mode_of(mode)
     builder = DiagramBuilder()
     if isinstance(source, VideoSource):
         builder.AddNamedSystem("video_source", source)
@@ -254,7 +253,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
     builder.Connect(stages.history.GetOutputPort("histogram"), classifier.GetInputPort("histogram"))
     # The map reads the verdict so far (a state output of the classifier: no algebraic loop).
     builder.Connect(classifier.GetOutputPort("gesture"), visuomotor.GetInputPort("gesture"))
-    if mode == "visuomotor":
+    if not mode.plans_trajectory:
         joints_port = visuomotor.GetOutputPort("joint_angles")
     else:
         joints_port = add_trajectory_player(builder, trajectory, fps).get_output_port()

@@ -1,21 +1,26 @@
 """``gest-drake evaluate``: every validation take, both imitation modes, both presets, beside the papers.
 
-For each validation take of a dataset (gestures 1-4 and random motion):
+For each validation take of a dataset (every gesture of gest_drake.core.gestures and random motion),
+in named stages that :func:`evaluate` calls in turn:
 
-1. Perception runs once on the take's video (it does not depend on the preset).
-2. Per preset (the given model's, and the other one trained here on the same training takes): the
+0. ``_train_other_preset``: the preset the given model does not have, trained on the same training
+   takes (their observations can be handed in, so a run that has just trained observes them once).
+1. ``_observe``: perception runs once on each take's video (it does not depend on the preset).
+2. ``_imitate_preset``, per preset (the given model's, and the other one trained here on the same training takes): the
    GRNN's joint angles per frame (per-joint RMSE against the demonstrator's truth) and the SNN + SOM
    verdict (recognition of the human demonstration; random motion should come out "unidentified").
-3. Per preset and mode, the robot's imitation: ``visuomotor`` (the GRNN's joint angles) and
+3. ... and per mode, the robot's imitation: ``visuomotor`` (the GRNN's joint angles) and
    ``trajectory`` (SSGA-2 on the retargeted hand path, seeded from the knowledge database of the SOM
    node, Drake IK and the GRNN). The end effector's path as the take's camera sees it is scored by the
    indicator of the gesture performed (seed 000 Table 1); the demonstrator's own hand is the ceiling.
-4. The automated observer (in place of seed 000's poll): the robot's imitation rendered by the take's
+4. ``_automated_observer`` (in place of seed 000's poll): the robot's imitation rendered by the take's
    camera in the take's room (gest_drake.demonstrator.robot_scene), run back through the same
    perception (less its face prior: the robot has no face, and the prior boxed the robot's hand, the
    only skin in view, as one) and the same preset's classifier; Table 2 (confusion with an
    "unidentified" column) and Table 3 (share recognised as the gesture performed; beside it the same
    classifier on the person's own takes, the observer's ceiling).
+5. ``_evaluate_real``: the labelled real clips, classified and imitated.
+6. ``_write_report``: results.json, and the report (gest_drake.report), handed everything it shows.
 
 The numbers come from the same numpy cores the Drake systems wrap, called directly (no simulator) so
 that hundreds of imitations fit in minutes; tests check the two paths agree. Work is spread over
@@ -30,17 +35,16 @@ import functools
 import json
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from gest_drake.demonstrator.gestures import GESTURE_NAMES
+from gest_drake.core.gestures import GESTURES, NEURON_FIGURE_GESTURE, PAPER_TABLE1_MEAN
+from gest_drake.core.presets import DEFAULT, MODES, PRESETS, TRAJECTORY, VISUOMOTOR, other_preset
 from gest_drake.errors import InvalidArgument
 from gest_drake.parallel import ProcessPool
 
-PRESETS = ("default", "paper")
-MODES = ("visuomotor", "trajectory")
-GESTURES = tuple(GESTURE_NAMES)
 # Radius (m) of the sphere whose apparent area stands for the robot's "hand size" over time (the
 # closer/away indicator needs a size; its R^2 does not depend on the radius).
 END_EFFECTOR_RADIUS_M = 0.05
@@ -132,19 +136,49 @@ def _end_effector_view(spec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _score(gesture: int, path: np.ndarray, size: np.ndarray, fps: float) -> float:
-    from gest_drake.core.metrics import indicator
-
     try:
-        return float(indicator(gesture, path, size, np.arange(len(path)) / fps))
+        return GESTURES[gesture].indicator(path, size, np.arange(len(path)) / fps)
     except InvalidArgument:
         return 0.0
 
 
-# ------------------------------------------------------------------------------------------- main
+# ------------------------------------------------------------------------------------------- the run
+
+@dataclass
+class _Run:
+    """What the stages of one evaluation share."""
+
+    dataset: Path
+    report: Path            # the report folder being written (renamed into place at the end)
+    pool: ProcessPool
+    jobs: int
+    seed: int
+    progress: bool
+    ssga_budget: int | None
+    timings: dict
+
+
+@dataclass
+class _Takes:
+    """The validation takes and what perception saw in them."""
+
+    entries: list[dict]
+    labels: np.ndarray      # gesture id per take, 0 for random motion
+    truths: list[dict]
+    specs: list             # TakeSpec per take
+    observations: list[dict]
+    targets: list[np.ndarray]  # the retargeted hand path per take (T x 4)
+    videos: list[Path]
+
+    @property
+    def gesture_indices(self) -> list[int]:
+        return [k for k in range(len(self.entries)) if self.labels[k]]
+
 
 def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
              real: os.PathLike | str | None = None, jobs: int = 1, seed: int = 0, progress: bool = True,
-             ssga_budget: int | None = None, observer: bool = True) -> dict:
+             ssga_budget: int | None = None, observer: bool = True,
+             train_observations: list[dict] | None = None) -> dict:
     """Evaluates a model on a dataset's validation takes and writes the report folder (atomically).
 
     Args:
@@ -159,18 +193,48 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         progress: progress bars on stderr.
         ssga_budget: SSGA-2 evaluations per configuration (default: the paper's 1000 T).
         observer: run the automated observer (rendering every imitation).
+        train_observations: the training takes' observations when the caller has them already (what
+            ``gest_drake.training.train_model`` returns, observed with the same ``seed``), so they are
+            not observed twice; None: observed here.
 
     Returns:
         The results (also in results.json).
     """
-    from gest_drake.core.metrics import (PAPER_MEAN, PAPER_RECOGNITION, PAPER_TABLE1, confusion_table,
-                                         recognition_rates)
-    from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.model import GestureModel
-    from gest_drake.observe import observe_videos
-    from gest_drake.store import atomic_directory, load_npz
-    from gest_drake.training import dataset_takes, train_model
+    from gest_drake.store import atomic_directory
+    from gest_drake.training import dataset_takes
 
+    out_dir = _check_arguments(out_dir, jobs, ssga_budget)
+    started = time.perf_counter()
+    given = GestureModel.load(model_dir)
+    validation = dataset_takes(dataset, "validation", gestures_only=False)
+    pool = ProcessPool(jobs)
+    try:
+        with atomic_directory(out_dir) as report:
+            run = _Run(Path(dataset), report, pool, jobs, seed, progress, ssga_budget, {})
+            folders = _train_other_preset(run, given, Path(model_dir), train_observations)
+            takes = _observe(run, validation)
+            results = _results_header(run, takes, given.preset, Path(model_dir))
+            results["demonstrator_ceiling"] = _demonstrator_ceiling(takes)
+            trajectories, ik_cache = {}, {}
+            for preset in PRESETS:
+                results["presets"][preset.name], trajectories[preset.name] = _imitate_preset(
+                    run, preset, folders[preset.name], takes, ik_cache)
+            if observer:
+                _automated_observer(run, takes, folders, trajectories, results)
+            if real is not None:
+                real_started = time.perf_counter()
+                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget)
+                run.timings["real_s"] = time.perf_counter() - real_started
+            results["paper"] = _paper_figures()
+            run.timings["total_s"] = time.perf_counter() - started
+            results_for_file = _write_report(run, results, takes, trajectories)
+    finally:
+        pool.close()
+    return results_for_file
+
+
+def _check_arguments(out_dir, jobs, ssga_budget) -> Path:
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
     if ssga_budget is not None and (not isinstance(ssga_budget, int) or ssga_budget < 1):
@@ -180,155 +244,246 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         raise InvalidArgument("out", f"{out_dir} exists and is not a folder")
     if not out_dir.resolve().parent.is_dir():
         raise InvalidArgument("out", f"names a folder inside one that does not exist: {out_dir.parent}")
-    started_all = time.perf_counter()
-    given = GestureModel.load(model_dir)
-    validation = dataset_takes(dataset, "validation", gestures_only=False)
-    dataset = Path(dataset)
-    pool = ProcessPool(jobs)
-    timings = {}
-    try:
-        with atomic_directory(out_dir) as report:
-            models_dir = report / "models"
-            models_dir.mkdir()
-            # -- models of both presets
-            started = time.perf_counter()
-            folders = {given.preset: str(Path(model_dir).resolve())}
-            other = "paper" if given.preset == "default" else "default"
-            train_takes = dataset_takes(dataset, "train")
-            train_obs = observe_videos(train_takes.video_paths(), seed=seed, jobs=jobs, progress=progress,
-                                       desc="observing training takes")
-            train_model(dataset, models_dir / other, preset=other, seed=seed, progress=False, observations=train_obs)
-            folders[other] = str((models_dir / other).resolve())
-            timings["train_other_preset_s"] = time.perf_counter() - started
-            # -- perception of every validation take
-            started = time.perf_counter()
-            observations = observe_videos(validation.video_paths(), seed=seed, jobs=jobs, progress=progress,
-                                          desc="observing validation takes")
-            timings["observe_s"] = time.perf_counter() - started
-            entries = validation.entries
-            labels = np.array(validation.labels)
-            truths = [load_npz(dataset / entry["truth"]) for entry in entries]
-            specs = [TakeSpec.from_json(entry["demonstrator"]) for entry in entries]
-            targets = [_retarget(o, spec) for o, spec in zip(observations, specs)]
-            timings["jobs"] = jobs
-            model_names = {given.preset: str(Path(model_dir).resolve()), other: f"models/{other} (in the report)"}
-            results: dict = dict(dataset=str(dataset.resolve()), model=model_names, seed=seed,
-                                 ssga_budget_per_configuration=ssga_budget or 1000, takes=[e["id"] for e in entries],
-                                 labels=labels.tolist(), presets={})
-            ceiling = {g: [] for g in GESTURES}
-            for k, entry in enumerate(entries):
-                if labels[k]:
-                    truth = truths[k]
-                    ceiling[labels[k]].append(_score(labels[k], truth["hand_px"], truth["hand_area_px"],
-                                                     float(truth["fps"])))
-            results["demonstrator_ceiling"] = {GESTURE_NAMES[g]: _mean(v) for g, v in ceiling.items()}
-            results["demonstrator_ceiling"]["mean"] = _mean([_mean(v) for v in ceiling.values()])
-            ik_cache: dict[int, np.ndarray] = {}
-            for preset in PRESETS:
-                started = time.perf_counter()
-                model = _model(folders[preset])
-                section = results["presets"][preset] = {}
-                grnn_q = [model.joint_angles(o) for o in observations]
-                verdicts = [model.classify(o) for o in observations]
-                gesture_idx = [k for k in range(len(entries)) if labels[k]]
-                errors = np.vstack([grnn_q[k] - truths[k]["joint_angles"] for k in gesture_idx])
-                section["grnn_rmse_deg"] = np.degrees(np.sqrt((errors ** 2).mean(axis=0))).tolist()
-                predicted = np.array([v.gesture for v in verdicts])
-                human = confusion_table(labels[labels > 0], predicted[labels > 0])
-                section["human_confusion"] = human.tolist()
-                section["human_accuracy"] = float(np.trace(human[:, :4]) / max(human.sum(), 1))
-                # The observer's ceiling: how often it names the person's own take right (Table 3)
-                section["human_recognition"] = dict(zip([GESTURE_NAMES[g] for g in GESTURES],
-                                                        recognition_rates(human).tolist()))
-                random_idx = labels == 0
-                section["random_unidentified"] = (float(np.mean(predicted[random_idx] == 0))
-                                                  if random_idx.any() else None)
-                section["random_takes"] = int(random_idx.sum())
-                section["som_nodes"] = [v.node for v in verdicts]
-                section["predicted"] = predicted.tolist()
-                # -- imitations
-                chain = _chain()
-                lower, upper = chain.position_lower, chain.position_upper
-                trajectories = {"visuomotor": [model.imitation_joint_angles(o, lower, upper, raw=q)
-                                               for o, q in zip(observations, grnn_q)]}
-                node_jobs: dict[int, list[dict]] = {}
-                for k, verdict in enumerate(verdicts):
-                    node = verdict.node if verdict.gesture else -1 - k  # unidentified: a chain of its own
-                    node_jobs.setdefault(node, []).append(dict(index=k, targets=targets[k],
-                                                               grnn_q=trajectories["visuomotor"][k],
-                                                               gesture=verdict.gesture, node=verdict.node,
-                                                               ik=ik_cache.get(k), spec=entries[k]["demonstrator"]))
-                knowledge = report / f"knowledge_{preset}.sqlite"
-                from gest_drake.knowledge import KnowledgeBase
+    return out_dir
 
-                KnowledgeBase(knowledge).close()  # created here, so the workers only open it
-                chains = list(node_jobs.values())
-                planned = pool.map(_plan_node_chain,
-                                   [(c, folders[preset], str(knowledge), ssga_budget, seed) for c in chains],
-                                   progress, f"SSGA-2 ({preset})", "node")
-                plans = {r["index"]: r for chain_results in planned for r in chain_results}
-                for k, plan in plans.items():
-                    ik_cache[k] = plan["ik"]
-                trajectories["trajectory"] = [plans[k]["q"] for k in range(len(entries))]
-                timings[f"ssga2_{preset}_s_per_take"] = _mean([p["seconds"] for p in plans.values()])
-                section["ssga2"] = dict(
-                    f_p_cm_mean=100 * _mean([p["f_p"] for p in plans.values()]),
-                    evaluations_mean=_mean([float(p["evaluations"][-1]) for p in plans.values()]),
-                    seeded_share=_mean([float(p["seeded"]) for p in plans.values()]),
-                    speedup=_fig8_speedup(plans, entries, verdicts))
-                section["fig8"] = _fig8_curves(plans, verdicts)
-                section["modes"] = {}
-                for mode in MODES:
-                    scores = {g: [] for g in GESTURES}
-                    per_take = []
-                    for k in range(len(entries)):
-                        path, size = _end_effector_view(specs[k], trajectories[mode][k])
-                        score = _score(labels[k], path, size, specs[k].fps) if labels[k] else None
-                        if labels[k]:
-                            scores[labels[k]].append(score)
-                        per_take.append(score)
-                    table1 = {GESTURE_NAMES[g]: _mean(v) for g, v in scores.items()}
-                    table1["mean"] = _mean([table1[GESTURE_NAMES[g]] for g in GESTURES])
-                    section["modes"][mode] = dict(table1=table1, indicator_per_take=per_take)
-                timings[f"{preset}_imitation_s"] = time.perf_counter() - started
-                section["_trajectories"] = trajectories
-            # -- the automated observer (both presets' classifiers see every imitation once rendered)
-            if observer:
-                started = time.perf_counter()
-                order = [(preset, mode) for preset in PRESETS for mode in MODES]
-                calls = [(entries[k]["demonstrator"], results["presets"][preset]["_trajectories"][mode][k],
-                          (folders[preset],), seed) for preset, mode in order for k in range(len(entries))
-                         if labels[k]]
-                seen = pool.map(_observe_imitation, calls, progress, "observer (rendering imitations)", "imitation")
-                cursor = 0
-                for preset, mode in order:
-                    idx = [k for k in range(len(entries)) if labels[k]]
-                    observed = np.array([seen[cursor + i][0] for i in range(len(idx))])
-                    cursor += len(idx)
-                    table2 = confusion_table(labels[idx], observed)
-                    section = results["presets"][preset]["modes"][mode]
-                    section["observer_confusion"] = table2.tolist()
-                    section["observer_recognition"] = dict(zip([GESTURE_NAMES[g] for g in GESTURES],
-                                                               recognition_rates(table2).tolist()))
-                    section["observer_predicted"] = observed.tolist()
-                timings["observer_s"] = time.perf_counter() - started
-            if real is not None:
-                started = time.perf_counter()
-                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget)
-                timings["real_s"] = time.perf_counter() - started
-            plot_trajectories = {preset: results["presets"][preset].pop("_trajectories") for preset in PRESETS}
-            results["paper"] = dict(table1={GESTURE_NAMES[g]: v for g, v in PAPER_TABLE1.items()}, mean=PAPER_MEAN,
-                                    recognition={GESTURE_NAMES[g]: v for g, v in PAPER_RECOGNITION.items()})
-            timings["total_s"] = time.perf_counter() - started_all
-            results_for_file = json.loads(json.dumps(results, default=_jsonable))
-            from gest_drake.report import write_report
 
-            write_report(report, results_for_file, truths, specs, plot_trajectories, folders, timings)
-            (report / "results.json").write_text(json.dumps(results_for_file, indent=2, sort_keys=True) + "\n")
-            (report / "timings.json").write_text(json.dumps(timings, indent=2) + "\n")
-    finally:
-        pool.close()
+# ------------------------------------------------------------------------------------------- stages
+
+def _train_other_preset(run: _Run, given, model_dir: Path, train_observations: list[dict] | None) -> dict:
+    """Stage: the other preset's model, trained on the same training takes into the report's models/.
+    Returns the model folder of each preset name."""
+    from gest_drake.observe import observe_videos
+    from gest_drake.training import dataset_takes, train_model
+
+    started = time.perf_counter()
+    other = other_preset(given.preset)
+    models_dir = run.report / "models"
+    models_dir.mkdir()
+    if train_observations is None:
+        train_observations = observe_videos(dataset_takes(run.dataset, "train").video_paths(), seed=run.seed,
+                                            jobs=run.jobs, progress=run.progress, desc="observing training takes")
+    train_model(run.dataset, models_dir / other.name, preset=other.name, seed=run.seed, progress=False,
+                observations=train_observations)
+    run.timings["train_other_preset_s"] = time.perf_counter() - started
+    return {given.preset.name: str(model_dir.resolve()), other.name: str((models_dir / other.name).resolve())}
+
+
+def _observe(run: _Run, validation) -> _Takes:
+    """Stage: perception of every validation take (once: it does not depend on the preset)."""
+    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.observe import observe_videos
+    from gest_drake.store import load_npz
+
+    started = time.perf_counter()
+    observations = observe_videos(validation.video_paths(), seed=run.seed, jobs=run.jobs, progress=run.progress,
+                                  desc="observing validation takes")
+    run.timings["observe_s"] = time.perf_counter() - started
+    entries = validation.entries
+    specs = [TakeSpec.from_json(entry["demonstrator"]) for entry in entries]
+    return _Takes(entries, np.array(validation.labels), [load_npz(run.dataset / e["truth"]) for e in entries], specs,
+                  observations, [_retarget(o, spec) for o, spec in zip(observations, specs)],
+                  validation.video_paths())
+
+
+def _results_header(run: _Run, takes: _Takes, given_preset, model_dir: Path) -> dict:
+    run.timings["jobs"] = run.jobs
+    other = other_preset(given_preset).name
+    model_names = {given_preset.name: str(model_dir.resolve()), other: f"models/{other} (in the report)"}
+    return dict(dataset=str(run.dataset.resolve()), model=model_names, seed=run.seed,
+                ssga_budget_per_configuration=run.ssga_budget or 1000, takes=[e["id"] for e in takes.entries],
+                labels=takes.labels.tolist(), presets={})
+
+
+def _demonstrator_ceiling(takes: _Takes) -> dict:
+    """Stage: the indicators of the person's own hand (Table 1's ceiling)."""
+    ceiling = {g.id: [] for g in GESTURES}
+    for k in takes.gesture_indices:
+        truth = takes.truths[k]
+        ceiling[takes.labels[k]].append(_score(takes.labels[k], truth["hand_px"], truth["hand_area_px"],
+                                               float(truth["fps"])))
+    out = {GESTURES[g].slug: _mean(v) for g, v in ceiling.items()}
+    out["mean"] = _mean([_mean(v) for v in ceiling.values()])
+    return out
+
+
+def _imitate_preset(run: _Run, preset, folder: str, takes: _Takes, ik_cache: dict) -> tuple[dict, dict]:
+    """Stage: one preset's recognition of the people, its imitations in every mode and their Table 1.
+    Returns (the preset's results, mode name -> the joint trajectory of each take)."""
+    started = time.perf_counter()
+    model = _model(folder)
+    section, grnn_q, verdicts = _recognition(model, takes)
+    chain = _chain()
+    visuomotor = [model.imitation_joint_angles(o, chain.position_lower, chain.position_upper, raw=q)
+                  for o, q in zip(takes.observations, grnn_q)]
+    plans = _plan_trajectories(run, preset, folder, takes, verdicts, visuomotor, ik_cache)
+    trajectories = {VISUOMOTOR.name: visuomotor, TRAJECTORY.name: [plans[k]["q"] for k in range(len(takes.entries))]}
+    run.timings[f"ssga2_{preset.name}_s_per_take"] = _mean([p["seconds"] for p in plans.values()])
+    section["ssga2"] = dict(
+        f_p_cm_mean=100 * _mean([p["f_p"] for p in plans.values()]),
+        evaluations_mean=_mean([float(p["evaluations"][-1]) for p in plans.values()]),
+        seeded_share=_mean([float(p["seeded"]) for p in plans.values()]),
+        speedup=_fig8_speedup(plans, takes.entries, verdicts))
+    section["fig8"] = _fig8_curves(plans, verdicts)
+    section["modes"] = {mode.name: _table1(takes, trajectories[mode.name]) for mode in MODES}
+    run.timings[f"{preset.name}_imitation_s"] = time.perf_counter() - started
+    return section, trajectories
+
+
+def _recognition(model, takes: _Takes) -> tuple[dict, list, list]:
+    """The GRNN's joint errors and the classifier's verdicts on the people's own takes.
+    Returns (results, GRNN joint angles per take, verdict per take)."""
+    from gest_drake.core.metrics import confusion_table, recognition_rates
+
+    labels = takes.labels
+    grnn_q = [model.joint_angles(o) for o in takes.observations]
+    verdicts = [model.classify(o) for o in takes.observations]
+    errors = np.vstack([grnn_q[k] - takes.truths[k]["joint_angles"] for k in takes.gesture_indices])
+    predicted = np.array([v.gesture for v in verdicts])
+    human = confusion_table(labels[labels > 0], predicted[labels > 0], GESTURES.ids)
+    random_idx = labels == 0
+    section = dict(
+        grnn_rmse_deg=np.degrees(np.sqrt((errors ** 2).mean(axis=0))).tolist(),
+        human_confusion=human.tolist(),
+        human_accuracy=float(np.trace(human[:, :-1]) / max(human.sum(), 1)),
+        # The observer's ceiling: how often it names the person's own take right (Table 3)
+        human_recognition=dict(zip([g.slug for g in GESTURES], recognition_rates(human).tolist())),
+        random_unidentified=float(np.mean(predicted[random_idx] == 0)) if random_idx.any() else None,
+        random_takes=int(random_idx.sum()),
+        som_nodes=[v.node for v in verdicts],
+        predicted=predicted.tolist())
+    return section, grnn_q, verdicts
+
+
+def _plan_trajectories(run: _Run, preset, folder: str, takes: _Takes, verdicts: list, visuomotor: list,
+                       ik_cache: dict) -> dict:
+    """SSGA-2 for every take, one chain of takes per SOM node through the preset's knowledge database.
+    Returns take index -> plan; fills ``ik_cache`` (take index -> Drake IK seed) for the next preset."""
+    from gest_drake.knowledge import KnowledgeBase
+
+    node_jobs: dict[int, list[dict]] = {}
+    for k, verdict in enumerate(verdicts):
+        node = verdict.node if verdict.gesture else -1 - k  # unidentified: a chain of its own
+        node_jobs.setdefault(node, []).append(dict(index=k, targets=takes.targets[k], grnn_q=visuomotor[k],
+                                                   gesture=verdict.gesture, node=verdict.node, ik=ik_cache.get(k),
+                                                   spec=takes.entries[k]["demonstrator"]))
+    knowledge = run.report / f"knowledge_{preset.name}.sqlite"
+    KnowledgeBase(knowledge).close()  # created here, so the workers only open it
+    planned = run.pool.map(_plan_node_chain,
+                           [(c, folder, str(knowledge), run.ssga_budget, run.seed) for c in node_jobs.values()],
+                           run.progress, f"SSGA-2 ({preset.name})", "node")
+    plans = {r["index"]: r for chain_results in planned for r in chain_results}
+    for k, plan in plans.items():
+        ik_cache[k] = plan["ik"]
+    return plans
+
+
+def _table1(takes: _Takes, trajectories: list) -> dict:
+    """Table 1 of one preset and mode: the indicator of each take's imitation as its camera sees it."""
+    scores = {g.id: [] for g in GESTURES}
+    per_take = [None] * len(takes.entries)
+    for k in takes.gesture_indices:
+        path, size = _end_effector_view(takes.specs[k], trajectories[k])
+        per_take[k] = _score(takes.labels[k], path, size, takes.specs[k].fps)
+        scores[takes.labels[k]].append(per_take[k])
+    table1 = {GESTURES[g].slug: _mean(v) for g, v in scores.items()}
+    table1["mean"] = _mean([table1[g.slug] for g in GESTURES])
+    return dict(table1=table1, indicator_per_take=per_take)
+
+
+def _automated_observer(run: _Run, takes: _Takes, folders: dict, trajectories: dict, results: dict) -> None:
+    """Stage: every imitation rendered by its take's camera and recognised by its preset's classifier
+    (Tables 2 and 3), into ``results``."""
+    from gest_drake.core.metrics import confusion_table, recognition_rates
+
+    started = time.perf_counter()
+    order = [(preset.name, mode.name) for preset in PRESETS for mode in MODES]
+    idx = takes.gesture_indices
+    calls = [(takes.entries[k]["demonstrator"], trajectories[preset][mode][k], (folders[preset],), run.seed)
+             for preset, mode in order for k in idx]
+    seen = run.pool.map(_observe_imitation, calls, run.progress, "observer (rendering imitations)", "imitation")
+    for n, (preset, mode) in enumerate(order):
+        observed = np.array([verdict[0] for verdict in seen[n * len(idx):(n + 1) * len(idx)]])
+        table2 = confusion_table(takes.labels[idx], observed, GESTURES.ids)
+        section = results["presets"][preset]["modes"][mode]
+        section["observer_confusion"] = table2.tolist()
+        section["observer_recognition"] = dict(zip([g.slug for g in GESTURES], recognition_rates(table2).tolist()))
+        section["observer_predicted"] = observed.tolist()
+    run.timings["observer_s"] = time.perf_counter() - started
+
+
+def _paper_figures() -> dict:
+    """Seed 000's published figures beside ours."""
+    published = GESTURES.with_paper_figures()
+    return dict(table1={g.slug: g.paper.table1 for g in published}, mean=PAPER_TABLE1_MEAN,
+                recognition={g.slug: g.paper.recognition for g in published})
+
+
+def _write_report(run: _Run, results: dict, takes: _Takes, trajectories: dict) -> dict:
+    """Stage: results.json, timings.json, and report.md with its plots (from what the stages found)."""
+    from gest_drake.report import ReportFigures, write_report
+
+    results_for_file = json.loads(json.dumps(results, default=_jsonable))
+    figures = ReportFigures(paths=_path_figures(takes, trajectories[DEFAULT.name]),
+                            neurons=_neuron_figure(takes, run.seed))
+    write_report(run.report, results_for_file, figures, run.timings)
+    (run.report / "results.json").write_text(json.dumps(results_for_file, indent=2, sort_keys=True) + "\n")
+    (run.report / "timings.json").write_text(json.dumps(run.timings, indent=2) + "\n")
     return results_for_file
+
+
+# ------------------------------------------------------------------------------------------- figures
+
+def _path_figures(takes: _Takes, trajectories: dict) -> list:
+    """For the first validation take of each gesture: the person's hand and the default preset's
+    imitations (trajectory, visuomotor), each with its indicator's fitted shape."""
+    from gest_drake.report import GestureFigure
+
+    figures = []
+    for gesture in GESTURES:
+        k = next((k for k in takes.gesture_indices if takes.labels[k] == gesture.id), None)
+        if k is None:
+            continue
+        truth, spec = takes.truths[k], takes.specs[k]
+        series = [("demonstrator's hand", truth["hand_px"], truth["hand_area_px"])]
+        for mode in (TRAJECTORY, VISUOMOTOR):
+            series.append((f"robot, {DEFAULT.name} preset, {mode.name}", *_end_effector_view(spec, trajectories[mode.name][k])))
+        figures.append(GestureFigure(gesture.id, takes.entries[k]["id"],
+                                     [_panel(gesture, title, path, size, spec.fps) for title, path, size in series]))
+    return figures
+
+
+def _panel(gesture, title: str, path: np.ndarray, size: np.ndarray, fps: float):
+    """One plot of a path (or a hand size over time) with the indicator's fitted curves."""
+    from gest_drake.core.gestures import PLOT_PATH, PLOT_SIZE
+    from gest_drake.report import Panel
+
+    times = np.arange(len(path)) / fps
+    try:
+        fit = gesture.fit(path, size, times, None)
+    except InvalidArgument:  # a degenerate path: drawn without a fit
+        return Panel(title, PLOT_PATH, np.asarray(path, float), [], 0.0, fitted=False)
+    points = np.column_stack([times, np.sqrt(size)]) if gesture.plot == PLOT_SIZE else np.asarray(path, float)
+    return Panel(title, gesture.plot, points, list(gesture.curves(fit)), float(fit.score))
+
+
+def _neuron_figure(takes: _Takes, seed: int):
+    """Seed 000's Figure 1 (the MST population) at the middle frame of the first validation take of
+    NEURON_FIGURE_GESTURE, or None without one."""
+    from gest_drake.diagrams import build_perception_diagram, observe_frame
+    from gest_drake.report import NeuronFigure
+    from gest_drake.systems.video_source import VideoSource
+
+    k = next((k for k in takes.gesture_indices if takes.labels[k] == NEURON_FIGURE_GESTURE), None)
+    if k is None:
+        return None
+    video = takes.videos[k]
+    perception = build_perception_diagram(VideoSource.from_file(video), seed=seed)
+    frame = perception.source.num_frames // 2
+    seen = observe_frame(perception, frame)
+    fields = perception.neurons.fields
+    return NeuronFigure(seen["mst"], fields, seen["image"], seen["hand_mask"],
+                        f"{video.name}, frame {frame} ({GESTURES.name(NEURON_FIGURE_GESTURE)})",
+                        tuple(fields.config.speeds))
 
 
 def _jsonable(value):
@@ -423,7 +578,7 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
         predicted = [v.gesture for v in verdicts]
         section = out["presets"][preset] = dict(predicted=predicted,
                                                 correct=float(np.mean(np.array(predicted) == labels)),
-                                                indicator={"visuomotor": [], "trajectory": []})
+                                                indicator={mode.name: [] for mode in MODES})
         # Imitated too (no knowledge database: each clip once), scored by the indicator of its label as
         # the nominal demonstrator camera at the clip's size would see the robot.
         for k, observation in enumerate(observations):
@@ -431,7 +586,7 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
             q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
             plan, _, _ = plan_trajectory(targets[k], q_visuomotor, chain, node=0, gesture=0, seed=seed,
                                          config=config, ik=iks[k], camera=_camera(spec))
-            for mode, q in (("visuomotor", q_visuomotor), ("trajectory", plan.best)):
+            for mode, q in ((VISUOMOTOR, q_visuomotor), (TRAJECTORY, plan.best)):
                 path, size = _end_effector_view(spec, q)
-                section["indicator"][mode].append(_score(int(labels[k]), path, size, spec.fps) if labels[k] else None)
+                section["indicator"][mode.name].append(_score(int(labels[k]), path, size, spec.fps) if labels[k] else None)
     return out

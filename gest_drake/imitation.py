@@ -35,11 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake.core.mhi import PAPER_DURATION
-from gest_drake.demonstrator.gestures import GESTURE_NAMES as DEMONSTRATED_GESTURES
+from gest_drake.core.gestures import GESTURES
+from gest_drake.core.presets import TRAJECTORY, VISUOMOTOR, Mode, mode_of
 from gest_drake.errors import GestDrakeError, InvalidArgument
 
-MODES = ("visuomotor", "trajectory")
-GESTURE_NAMES = {0: "unidentified", **DEMONSTRATED_GESTURES}
 MIN_FRAMES = PAPER_DURATION  # a take shorter than the MHI's memory carries no usable history
 
 
@@ -47,7 +46,7 @@ MIN_FRAMES = PAPER_DURATION  # a take shorter than the MHI's memory carries no u
 class ImitationResult:
     """What one imitation produced (all arrays per video frame, T frames)."""
 
-    gesture: int | None                # 1-4, or None when unidentified
+    gesture: int | None                # a gesture id (gest_drake.core.gestures), or None when unidentified
     gesture_name: str
     som_node: int
     som_distance: float
@@ -175,7 +174,7 @@ def _make_source(video):
     raise InvalidArgument("video", f"must be a video file, a VideoSource or a TakeSpec, not {type(video).__name__}")
 
 
-def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | None = None, meshcat=None,
+def imitate(video, model, mode: Mode | str = VISUOMOTOR, html: os.PathLike | str | None = None, meshcat=None,
             knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None) -> ImitationResult:
     """Imitates one video with a trained model.
 
@@ -183,7 +182,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         video: a video file, a gest_drake.systems.video_source.VideoSource, or a TakeSpec (the simulated
             demonstrator as the camera).
         model: a gest_drake.model.GestureModel.
-        mode: "visuomotor" or "trajectory" (module doc).
+        mode: a gest_drake.core.presets.Mode or its name, "visuomotor" or "trajectory" (module doc).
         html: write the Meshcat recording as one self-contained HTML file here (atomically).
         meshcat: a pydrake Meshcat to draw in (live); one is made (localhost) when ``html`` is given.
         knowledge: a gest_drake.knowledge.KnowledgeBase (trajectory mode: seeds SSGA-2, keeps the best).
@@ -198,8 +197,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
 
     from gest_drake.diagrams import build_imitation_diagram, observation_from_records
 
-    if mode not in MODES:
-        raise InvalidArgument("mode", f"must be one of {', '.join(MODES)}, not {mode!r}")
+    mode = mode_of(mode)
     source, spec = _make_source(video)
     if html is not None:
         html = Path(html)
@@ -211,12 +209,12 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
             meshcat = new_meshcat()
     timings = {}
     started = time.perf_counter()
-    first = build_imitation_diagram(source, model, meshcat if mode == "visuomotor" else None, "visuomotor",
+    first = build_imitation_diagram(source, model, None if mode.plans_trajectory else meshcat, VISUOMOTOR,
                                     seed=seed)
     if first.num_frames < MIN_FRAMES:
         raise InvalidArgument("video", f"has {first.num_frames} frame(s); at least {MIN_FRAMES} (the motion "
                                        "history's memory) are needed")
-    records, verdict = _observe_and_classify(first, meshcat is not None and mode == "visuomotor", progress)
+    records, verdict = _observe_and_classify(first, meshcat is not None and not mode.plans_trajectory, progress)
     timings["observe"] = time.perf_counter() - started
     observation = observation_from_records(records, first.fps, first.image_size)
     width, height = first.image_size
@@ -228,7 +226,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
     chain = load_arm_chain(X_WB)
     gesture, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
     ssga_result, seeded = None, False
-    if mode == "visuomotor":
+    if not mode.plans_trajectory:
         q = records["grnn_joint_angles"]
     else:
         started = time.perf_counter()
@@ -239,7 +237,7 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
         timings["plan"] = time.perf_counter() - started
         started = time.perf_counter()
         replay = source.copy() if spec is None else source  # a system belongs to one diagram only
-        second = build_imitation_diagram(replay, model, meshcat, "trajectory", trajectory=q, seed=seed)
+        second = build_imitation_diagram(replay, model, meshcat, TRAJECTORY, trajectory=q, seed=seed)
         _observe_and_classify(second, meshcat is not None, progress)
         timings["playback"] = time.perf_counter() - started
     from gest_drake.core.kinematics import forward_kinematics
@@ -252,8 +250,8 @@ def imitate(video, model, mode: str = "visuomotor", html: os.PathLike | str | No
             write_html(meshcat, html)
             written = str(html)
     return ImitationResult(
-        gesture=gesture or None, gesture_name=GESTURE_NAMES.get(gesture, "unidentified"), som_node=node,
-        som_distance=distance, frames=first.num_frames, mode=mode, joint_trajectory=q,
+        gesture=gesture or None, gesture_name=GESTURES.name(gesture), som_node=node,
+        som_distance=distance, frames=first.num_frames, mode=mode.name, joint_trajectory=q,
         end_effector_world=end_effector, end_effector_px=project_to_camera(end_effector, X_WC, K, width, height),
         hand_targets_world=retargeted.targets_world, observation=observation,
         grnn_joint_angles=records["grnn_joint_angles"], ssga=ssga_result, seeded_from_knowledge=seeded,

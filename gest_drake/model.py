@@ -24,9 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake import __version__
-from gest_drake.core.features import (VISUOMOTOR_SMOOTHING, check_preset, frame_features, running_take_features,
-                                      smooth_joint_angles, take_feature_weights, take_features)
+from gest_drake.core.features import (frame_features, running_take_features, smooth_joint_angles, take_feature_weights,
+                                      take_features)
+from gest_drake.core.gestures import GESTURES
 from gest_drake.core.grnn import GRNN, select_sigma
+from gest_drake.core.presets import DEFAULT, PRESET_NAMES, Preset, preset_of
 from gest_drake.core.snn import SpikingGrid
 from gest_drake.core.som import SOMClassifier
 from gest_drake.errors import GestDrakeError, InvalidArgument
@@ -65,7 +67,7 @@ SOM_REJECT_FACTOR = 2.0
 
 @dataclass(frozen=True)
 class Verdict:
-    """The classifier's answer for one take: gesture 1-4 or 0 (unidentified), SOM node, distance."""
+    """The classifier's answer for one take: a gesture id or 0 (unidentified), SOM node, distance."""
 
     gesture: int
     node: int
@@ -76,7 +78,7 @@ class Verdict:
 class GestureRecogniser:
     """SNN pulse sums (and, in the default preset, motion and path descriptors) -> SOM -> gesture."""
 
-    preset: str
+    preset: Preset
     snn: SpikingGrid
     som: SOMClassifier
 
@@ -94,7 +96,7 @@ def observation_hand_state(observation: dict) -> np.ndarray:
     return np.column_stack([found, observation["centroid"], observation["area"]])
 
 
-def observation_frame_features(preset: str, observation: dict) -> np.ndarray:
+def observation_frame_features(preset: Preset | str, observation: dict) -> np.ndarray:
     """GRNN input rows of every frame of an observation."""
     return frame_features(preset, observation["histogram"], observation["direction"],
                           observation_hand_state(observation), observation["theta"],
@@ -105,7 +107,7 @@ def observation_frame_features(preset: str, observation: dict) -> np.ndarray:
 class GestureModel:
     """A trained gest-drake model (see the module doc)."""
 
-    preset: str
+    preset: Preset
     grnn: GRNN
     recogniser: GestureRecogniser
     info: dict = field(default_factory=dict)
@@ -155,10 +157,10 @@ class GestureModel:
     def imitation_joint_angles(self, observation: dict, lower: np.ndarray, upper: np.ndarray,
                                raw: np.ndarray | None = None) -> np.ndarray:
         """What the visuo-motor mode drives the arm with: the GRNN's joint angles (``raw``, when the
-        caller has them already) clipped to the arm's limits and smoothed over time (VISUOMOTOR_SMOOTHING
-        of the preset), T x 6."""
+        caller has them already) clipped to the arm's limits and smoothed over time (the preset's
+        visuomotor_smoothing), T x 6."""
         raw = self.joint_angles(observation) if raw is None else raw
-        return smooth_joint_angles(np.clip(raw, lower, upper), VISUOMOTOR_SMOOTHING[self.preset])
+        return smooth_joint_angles(np.clip(raw, lower, upper), self.preset.visuomotor_smoothing)
 
     def pulses(self, observation: dict) -> np.ndarray:
         """The SNN's pulses (T x 25) over an observation."""
@@ -176,7 +178,8 @@ class GestureModel:
     # ---------------------------------------------------------------------------------------- fit
 
     @classmethod
-    def fit(cls, observations: list[dict], joint_angles: list[np.ndarray], labels: list[int], preset: str = "default",
+    def fit(cls, observations: list[dict], joint_angles: list[np.ndarray], labels: list[int],
+            preset: Preset | str = DEFAULT,
             seed: int = 0, info: dict | None = None) -> "GestureModel":
         """Trains on takes: per-frame features against the demonstrator's joint angles (GRNN), and per-take
         features against the gesture labels (SNN + SOM).
@@ -184,11 +187,11 @@ class GestureModel:
         Args:
             observations: one observation dict per take (gest_drake.diagrams.run_perception).
             joint_angles: one T x 6 array per take (the truth's joint_angles).
-            labels: gesture 1-4 per take.
-            preset: "paper" (Eq. 4 histogram, sigma 1, SNN pulse sums only) or "default".
+            labels: gesture id per take (gest_drake.core.gestures.GESTURES).
+            preset: a Preset or its name (gest_drake.core.presets).
             seed: seed of the SOM.
         """
-        check_preset(preset)
+        preset = preset_of(preset)
         if not observations:
             raise InvalidArgument("dataset", "has no training takes")
         if not (len(observations) == len(joint_angles) == len(labels)):
@@ -200,14 +203,14 @@ class GestureModel:
         groups = np.concatenate([np.full(len(x), i) for i, x in enumerate(X)])
         X, Y = np.vstack(X), np.vstack(joint_angles)
         scores = {}
-        if preset == "paper":
-            sigma = 1.0  # seed 000 sec. 2.2.3: "a smoothing factor of 1"
+        if preset.grnn_sigma is not None:
+            sigma = preset.grnn_sigma
         else:
             n_splits = min(5, len(observations))
             sigma, scores = select_sigma(X, Y, SIGMA_GRID, groups, n_splits=n_splits) if n_splits >= 2 else (1.0, {})
         grnn = GRNN(sigma=float(sigma)).fit(X, Y)
         gesture_grnns, gesture_sigmas = {}, {}
-        if preset == "default":  # one GRNN per gesture, on its frames only (see joint_angles)
+        if preset.gesture_grnns:  # one GRNN per gesture, on its frames only (see joint_angles)
             frame_labels = np.concatenate([np.full(len(q), int(g)) for q, g in zip(joint_angles, labels)])
             for gesture in sorted(set(int(g) for g in labels)):
                 rows = frame_labels == gesture
@@ -246,7 +249,7 @@ class GestureModel:
             for gesture in gestures:
                 save_npz_atomic(temp / _gesture_grnn_file(gesture), **grnn_arrays(self.gesture_grnns[gesture]))
             write_json_atomic(temp / MANIFEST, dict(format=FORMAT, format_version=FORMAT_VERSION,
-                                                    gest_drake=__version__, preset=self.preset, info=self.info,
+                                                    gest_drake=__version__, preset=self.preset.name, info=self.info,
                                                     gesture_grnns=gestures,
                                                     files=["grnn.npz", "snn.npz", "som.npz"]
                                                     + [_gesture_grnn_file(g) for g in gestures]))
@@ -258,7 +261,7 @@ class GestureModel:
         """Loads a model folder written by :meth:`save` (clear errors for anything else)."""
         folder = Path(folder)
         manifest = read_model_manifest(folder)
-        preset = manifest["preset"]
+        preset = preset_of(manifest["preset"])
         try:
             grnn = grnn_from_arrays(load_npz(folder / "grnn.npz"))
             snn = SpikingGrid()
@@ -285,8 +288,9 @@ def _gesture_grnn_file(gesture: int) -> str:
 
 def _gesture_list(manifest: dict, folder: Path) -> list[int]:
     gestures = manifest.get("gesture_grnns", [])
-    if not (isinstance(gestures, list) and all(isinstance(g, int) and 1 <= g <= 4 for g in gestures)):
-        raise GestDrakeError(f"{folder / MANIFEST}: gesture_grnns must list gestures 1-4, not {gestures!r}")
+    if not (isinstance(gestures, list) and all(isinstance(g, int) and g in GESTURES for g in gestures)):
+        raise GestDrakeError(f"{folder / MANIFEST}: gesture_grnns must list gesture ids of {GESTURES.ids}, not "
+                             f"{gestures!r}")
     return gestures
 
 
@@ -307,9 +311,9 @@ def read_model_manifest(folder: Path) -> dict:
         raise GestDrakeError(f"{folder} is a model of the older format version {version}; train it again")
     if version < 2 and manifest.get("gesture_grnns"):
         raise GestDrakeError(f"{path}: a format version {version} model lists gesture_grnns; train the model again")
-    if manifest.get("preset") not in ("paper", "default"):
+    if manifest.get("preset") not in PRESET_NAMES:
         raise GestDrakeError(f"{path} names no known preset ({manifest.get('preset')!r})")
-    if manifest["preset"] == "default" and version < OLDEST_READABLE_DEFAULT_VERSION:
+    if not preset_of(manifest["preset"]).paper_features and version < OLDEST_READABLE_DEFAULT_VERSION:
         raise GestDrakeError(f"{folder} is a default-preset model of the older format version {version}, whose "
                              "classifier was trained on other take features; train it again")
     return manifest

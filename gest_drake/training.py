@@ -9,10 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gest_drake.demonstrator.gestures import GESTURE_NAMES
+from gest_drake.core.gestures import GESTURES, UNIDENTIFIED
+from gest_drake.core.presets import DEFAULT, Preset, preset_of
 from gest_drake.errors import GestDrakeError, InvalidArgument
-
-GESTURES = tuple(GESTURE_NAMES)
 
 
 @dataclass
@@ -28,7 +27,8 @@ class DatasetTakes:
 
     @property
     def labels(self) -> list[int]:
-        return [entry["gesture"] if entry["gesture"] in GESTURES else 0 for entry in self.entries]
+        """The gesture id of each take, UNIDENTIFIED (0) for random motion."""
+        return [entry["gesture"] if entry["gesture"] in GESTURES else UNIDENTIFIED for entry in self.entries]
 
     def video_paths(self) -> list[Path]:
         return [self.dataset / entry["video"] for entry in self.entries]
@@ -56,18 +56,18 @@ def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = 
         raise GestDrakeError(f"{dataset} is not complete (take {missing[0]} and {len(missing) - 1} more are "
                              "missing); run the same `gest-drake dataset` command again to finish it")
     if not entries:
-        raise InvalidArgument("dataset", f"{dataset} has no {split} takes of gestures 1-4")
+        raise InvalidArgument("dataset", f"{dataset} has no {split} takes of gestures {GESTURES.describe()}")
     return DatasetTakes(dataset, entries)
 
 
-def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: str = "default",
+def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: Preset | str = DEFAULT,
                 jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None):
     """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
 
     Args:
         dataset: a dataset folder (``gest-drake dataset``).
         out_dir: where to write the model folder (atomically); None: do not write.
-        preset: "paper" or "default" (gest_drake.core.features).
+        preset: a Preset or its name (gest_drake.core.presets).
         jobs: processes observing takes in parallel (the result does not depend on it).
         seed: seed of the trackers and the SOM.
         progress: progress bars on stderr.
@@ -76,11 +76,10 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
     Returns:
         (model, observations of the training takes).
     """
-    from gest_drake.core.features import check_preset
     from gest_drake.model import GestureModel
     from gest_drake.observe import observe_videos
 
-    check_preset(preset)
+    preset = preset_of(preset)
     if out_dir is not None:
         out = Path(out_dir)
         if out.exists() and not out.is_dir():

@@ -1,6 +1,7 @@
 """The simulated demonstrator: gestures, rendering and ground truth."""
 
 import dataclasses
+import functools
 
 import cv2
 import numpy as np
@@ -149,7 +150,7 @@ def test_take_spec_round_trips_through_json():
 
 def test_gesture_source_outputs_the_trajectory_at_the_context_time():
     spec = spec_of(2)
-    source = GestureJointSource(spec.gesture, spec.motion)
+    source = GestureJointSource(functools.partial(joint_trajectory, spec.gesture, spec.motion))
     context = source.CreateDefaultContext()
     assert source.num_input_ports() == 0 and source.get_output_port().size() == 6
     context.SetTime(0.4)

@@ -8,6 +8,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from gest_drake.core import metrics
+from gest_drake.core.gestures import indicator
 from gest_drake.errors import InvalidArgument
 
 # R^2 of the best parabola y = f(x) through a half ellipse traced at constant angular speed, in the
@@ -292,22 +293,22 @@ def test_gaussian_indicator_stays_high_under_small_noise():
 # Dispatch and robustness
 
 
-def test_indicator_dispatches_to_the_four_fits():
+def test_the_registry_dispatches_to_the_four_fits():
     path, _ = _greeting_path()
     rng = np.random.default_rng(0)
     noisy = path + rng.normal(0.0, 3.0, path.shape)
     size, times, _ = _gaussian_cycles(GAUSSIAN_SPECS)
-    assert metrics.indicator(1, noisy) == metrics.greeting_indicator(noisy).score
-    assert metrics.indicator(2, noisy) == metrics.fanning_indicator(noisy).score
-    assert metrics.indicator(3, noisy) == metrics.rotating_indicator(noisy).score
+    assert indicator(1, noisy) == metrics.greeting_indicator(noisy).score
+    assert indicator(2, noisy) == metrics.fanning_indicator(noisy).score
+    assert indicator(3, noisy) == metrics.rotating_indicator(noisy).score
     hand_path = np.zeros((len(size), 2))
-    assert metrics.indicator(4, hand_path, size**2, times) == metrics.closer_away_indicator(size**2, times).score
+    assert indicator(4, hand_path, size**2, times) == metrics.closer_away_indicator(size**2, times).score
     with pytest.raises(InvalidArgument, match="^size is required"):
-        metrics.indicator(4, hand_path)
+        indicator(4, hand_path)
     with pytest.raises(InvalidArgument, match="^gesture must be one of"):
-        metrics.indicator(5, noisy)
+        indicator(5, noisy)
     with pytest.raises(InvalidArgument, match="^size must have one value per path point"):
-        metrics.indicator(4, noisy, size**2, times)
+        indicator(4, noisy, size**2, times)
 
 
 @pytest.mark.parametrize("function", [metrics.greeting_indicator, metrics.fanning_indicator, metrics.rotating_indicator])
@@ -381,7 +382,7 @@ def test_confusion_table_on_a_hand_made_example():
         [1, 0, 2, 0, 0],
         [0, 0, 0, 0, 2],
     ])
-    table = metrics.confusion_table(true, predicted)
+    table = metrics.confusion_table(true, predicted, (1, 2, 3, 4))
     np.testing.assert_array_equal(table, expected)
     np.testing.assert_allclose(metrics.recognition_rates(table), [100 / 3, 100.0, 200 / 3, 0.0])
     np.testing.assert_allclose(metrics.row_percentages(table)[3], [0, 0, 0, 0, 100.0])
@@ -392,20 +393,22 @@ def test_confusion_table_on_a_hand_made_example():
 
 def test_confusion_table_rejects_unknown_labels():
     with pytest.raises(InvalidArgument, match=r"^predicted must hold only labels or 0"):
-        metrics.confusion_table([1, 2], [1, 7])
+        metrics.confusion_table([1, 2], [1, 7], (1, 2, 3, 4))
     with pytest.raises(InvalidArgument, match=r"^true must hold only labels"):
-        metrics.confusion_table([0, 2], [1, 2])
+        metrics.confusion_table([0, 2], [1, 2], (1, 2, 3, 4))
     with pytest.raises(InvalidArgument, match="^predicted must have the length of true"):
-        metrics.confusion_table([1, 2], [1])
+        metrics.confusion_table([1, 2], [1], (1, 2, 3, 4))
     with pytest.raises(InvalidArgument, match="^table has no answers in row 2"):
-        metrics.recognition_rates(metrics.confusion_table([1, 2, 4], [1, 2, 4]))
+        metrics.recognition_rates(metrics.confusion_table([1, 2, 4], [1, 2, 4], (1, 2, 3, 4)))
 
 
 def test_paper_tables_are_consistent():
+    from gest_drake.core.gestures import GESTURES, PAPER_TABLE1_MEAN, paper_table2
+
     # Table 2's rows are percentages of each gesture's answers (rounded to 0.1: sums within 0.15 of 100).
-    np.testing.assert_allclose(metrics.PAPER_TABLE2.sum(axis=1), 100.0, atol=0.15)
-    assert dict(zip(metrics.GESTURES, np.diagonal(metrics.PAPER_TABLE2))) == metrics.PAPER_RECOGNITION
-    assert metrics.PAPER_MEAN == round(np.mean(list(metrics.PAPER_TABLE1.values())), 1)
-    assert {g: s["mean"] for g, s in metrics.PAPER_TABLE1_STATS.items()} == metrics.PAPER_TABLE1
+    table2 = paper_table2()
+    np.testing.assert_allclose(table2.sum(axis=1), 100.0, atol=0.15)
+    np.testing.assert_array_equal(np.diagonal(table2), [g.paper.recognition for g in GESTURES])
+    assert PAPER_TABLE1_MEAN == round(np.mean([g.paper.table1 for g in GESTURES]), 1)
     # Seed 000 sec. 3.2: "The average successful in recognition was 60%" (62% later): the diagonal's mean.
-    assert np.mean(list(metrics.PAPER_RECOGNITION.values())) == pytest.approx(62.0, abs=0.1)
+    assert np.mean([g.paper.recognition for g in GESTURES]) == pytest.approx(62.0, abs=0.1)

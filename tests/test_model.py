@@ -117,7 +117,7 @@ def test_damaged_foreign_and_newer_model_folders_are_clear_errors(small_model, t
     manifest = json.loads((folder / "manifest.json").read_text())
     manifest["gesture_grnns"] = [1, 7]
     (folder / "manifest.json").write_text(json.dumps(manifest))
-    with pytest.raises(GestDrakeError, match="gesture_grnns must list gestures 1-4"):
+    with pytest.raises(GestDrakeError, match="gesture_grnns must list gesture ids"):
         GestureModel.load(folder)
 
 
@@ -141,7 +141,7 @@ def test_paper_preset_uses_the_histogram_and_sigma_one(small_dataset, tmp_path):
     from gest_drake.training import train_model
 
     model, observations = train_model(small_dataset, tmp_path / "paper", preset="paper", progress=False)
-    assert model.preset == "paper" and model.grnn.sigma == 1.0 and model.grnn.n_features_in_ == 36
+    assert model.preset.name == "paper" and model.grnn.sigma == 1.0 and model.grnn.n_features_in_ == 36
     assert model.recogniser.som.n_features_in_ == 25
     # The GRNN with sigma 1 on its own training rows equals a direct Nadaraya-Watson average.
     from gest_drake.model import observation_frame_features
@@ -152,4 +152,4 @@ def test_paper_preset_uses_the_histogram_and_sigma_one(small_dataset, tmp_path):
     w = np.exp(-(d2 - d2.min(axis=1, keepdims=True)) / 2.0)
     expected = w @ model.grnn.Y_ / w.sum(axis=1, keepdims=True)
     np.testing.assert_allclose(model.grnn.predict(X), expected, rtol=0, atol=1e-12)
-    assert GestureModel.load(tmp_path / "paper").preset == "paper"
+    assert GestureModel.load(tmp_path / "paper").preset.name == "paper"

@@ -1,5 +1,6 @@
 """What the learned stages see: per-frame features for the GRNN visuo-motor map and per-take features
-for the SOM gesture classifier, for the ``paper`` and ``default`` presets.
+for the SOM gesture classifier, for the ``paper`` and ``default`` presets (gest_drake.core.presets: a
+preset with ``paper_features`` sees only the papers' features).
 
 Everything is in the image frame (x right, y up, origin at the image centre) with lengths divided by
 the image height, so a take seen at 160x120 and at 320x240 gives the same features.
@@ -36,26 +37,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gest_drake.core.presets import PRESETS, Preset, preset_of
 from gest_drake.errors import InvalidArgument
 
-PRESETS = ("paper", "default")
 N_HISTOGRAM = 36
 N_DIRECTIONS = 12
 N_PULSES = 25
-FRAME_FEATURES = {"paper": N_HISTOGRAM, "default": N_HISTOGRAM + N_DIRECTIONS + 5}
+# Features per frame (GRNN) and per take (SOM) of each preset, by name.
+FRAME_FEATURES = {p.name: N_HISTOGRAM if p.paper_features else N_HISTOGRAM + N_DIRECTIONS + 5 for p in PRESETS}
 # The rhythm: frequencies (Hz) of the running Fourier sums, and the bands the spectrum is summed in.
 SPECTRUM_HZ = np.round(np.arange(0.2, 3.0001, 0.1), 10)
 N_BANDS = 6
 _BAND_STARTS = np.linspace(0, len(SPECTRUM_HZ), N_BANDS + 1).astype(int)[:-1]
 _PEAK_HALF_WIDTH = 2  # bins on each side of the strongest frequency (0.1 Hz apart)
 N_RHYTHM = N_BANDS + 1
-TAKE_FEATURES = {"paper": N_PULSES, "default": N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM}
+TAKE_FEATURES = {p.name: N_PULSES if p.paper_features else N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM
+                 for p in PRESETS}
 
 
-def check_preset(preset: str) -> str:
-    if preset not in PRESETS:
-        raise InvalidArgument("preset", f"must be one of {', '.join(PRESETS)}, not {preset!r}")
-    return preset
+def check_preset(preset: Preset | str) -> Preset:
+    """The Preset of a name (or the Preset itself); InvalidArgument("preset") otherwise."""
+    return preset_of(preset)
 
 
 def direction_distribution(v1_mt: np.ndarray) -> np.ndarray:
@@ -69,13 +71,13 @@ def angle_distribution(histogram: np.ndarray) -> np.ndarray:
     return histogram.reshape(histogram.shape[:-1] + (3, N_DIRECTIONS)).sum(axis=-2)
 
 
-def frame_features(preset: str, histogram: np.ndarray, direction: np.ndarray | None = None,
+def frame_features(preset: Preset | str, histogram: np.ndarray, direction: np.ndarray | None = None,
                    hand_state: np.ndarray | None = None, theta: np.ndarray | None = None,
                    image_height: int | None = None) -> np.ndarray:
     """GRNN input rows for T frames (or one frame, 1-D inputs).
 
     Args:
-        preset: "paper" or "default".
+        preset: a Preset or its name (gest_drake.core.presets).
         histogram: (T, 36) Eq. 4 histograms.
         direction: (T, 12) direction distributions (:func:`direction_distribution`); default only.
         hand_state: (T, 4) [found, x, y, area] (image frame, px); default only.
@@ -85,15 +87,15 @@ def frame_features(preset: str, histogram: np.ndarray, direction: np.ndarray | N
     Returns:
         (T, FRAME_FEATURES[preset]) float64 (1-D for 1-D inputs).
     """
-    check_preset(preset)
+    preset = check_preset(preset)
     histogram = np.asarray(histogram, dtype=float)
     single = histogram.ndim == 1
     histogram = np.atleast_2d(histogram)
-    if preset == "paper":
+    if preset.paper_features:
         out = histogram
     else:
         if direction is None or hand_state is None or theta is None or not image_height:
-            raise InvalidArgument("preset", "'default' needs direction, hand_state, theta and image_height")
+            raise InvalidArgument("preset", f"{preset.name!r} needs direction, hand_state, theta and image_height")
         hand = np.atleast_2d(np.asarray(hand_state, dtype=float))
         theta = np.atleast_2d(np.asarray(theta, dtype=float))
         found = hand[:, :1] > 0.5
@@ -184,12 +186,11 @@ class TakeSums:
         v[_SLICES["pulses"]] += pulses.sum(axis=0)
         return TakeSums(v)
 
-    def features(self, preset: str) -> np.ndarray:
+    def features(self, preset: Preset | str) -> np.ndarray:
         """The SOM input of the take so far (module doc), float64, never NaN."""
-        check_preset(preset)
         frames = max(self["frames"][0], 1.0)
         pulses = self["pulses"] / frames
-        if preset == "paper":
+        if check_preset(preset).paper_features:
             return pulses
         return np.concatenate([pulses, _distribution(self["direction"]), _distribution(self["angles"]),
                                self._path_descriptors(), self._rhythm()])
@@ -247,14 +248,14 @@ def _distribution(sums: np.ndarray) -> np.ndarray:
     return sums / total if total > 0 else np.zeros_like(sums)
 
 
-def take_features(preset: str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
+def take_features(preset: Preset | str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
                   pulses: np.ndarray, image_height: int, fps: float) -> np.ndarray:
     """The SOM input of a whole take at once (same as adding its frames one by one to a TakeSums)."""
     return TakeSums.empty().add(hand_state, direction, angle_distribution(histogram), pulses,
                                 image_height, fps).features(preset)
 
 
-def running_take_features(preset: str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
+def running_take_features(preset: Preset | str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
                           pulses: np.ndarray, image_height: int, fps: float) -> np.ndarray:
     """(T, TAKE_FEATURES[preset]) the SOM input after frames 0..k, for every frame k: what a classifier
     watching the take (gest_drake.systems.recognition.GestureClassifier) knows once it has seen frame k.
@@ -266,7 +267,7 @@ def running_take_features(preset: str, hand_state: np.ndarray, direction: np.nda
         sums = sums.add(hand_state[k:k + 1], direction[k:k + 1], angles[k:k + 1], pulses[k:k + 1],
                         image_height, fps)
         rows.append(sums.features(preset))
-    return np.array(rows).reshape(len(hand_state), TAKE_FEATURES[check_preset(preset)])
+    return np.array(rows).reshape(len(hand_state), TAKE_FEATURES[check_preset(preset).name])
 
 
 # Total weight of each group of per-take features (pulse sums, direction distribution, MST angle
@@ -277,22 +278,19 @@ def running_take_features(preset: str, hand_state: np.ndarray, direction: np.nda
 _GROUP_WEIGHTS = ((N_PULSES, 1.0), (N_DIRECTIONS, 1.0), (N_DIRECTIONS, 1.0), (5, 2.0), (N_RHYTHM, 1.0))
 
 
-def take_feature_weights(preset: str) -> np.ndarray | None:
+def take_feature_weights(preset: Preset | str) -> np.ndarray | None:
     """Weights of the SOM's standardised features: a group of n features with total weight g
     (_GROUP_WEIGHTS) weighs g / sqrt(n) per feature, so the 25 pulse sums do not outvote the 5 path
     descriptors. None (all equal) for the paper preset."""
-    check_preset(preset)
-    if preset == "paper":
+    if check_preset(preset).paper_features:
         return None
     return np.concatenate([np.full(n, weight / np.sqrt(n)) for n, weight in _GROUP_WEIGHTS])
 
 
 # The GRNN's joint angles are smoothed over time before they drive the arm: an exponential moving
-# average y_k = a q_k + (1 - a) y_{k-1}, y_0 = q_0. The paper preset drives the arm with the raw
-# per-frame output (a = 1, seed 000); the default preset uses a = 0.3 (a 3-frame time constant at
-# 30 fps): on 20 validation takes of the default dataset it raised the visuo-motor indicator mean from
-# 60 to 82 (a = 0.5: 75, a = 0.2: 83, at the price of more lag).
-VISUOMOTOR_SMOOTHING = {"paper": 1.0, "default": 0.3}
+# average y_k = a q_k + (1 - a) y_{k-1}, y_0 = q_0, with a = the preset's visuomotor_smoothing
+# (gest_drake.core.presets: the paper's drives the arm with the raw per-frame output, a = 1).
+VISUOMOTOR_SMOOTHING = {p.name: p.visuomotor_smoothing for p in PRESETS}
 
 
 def smooth_joint_angles(q: np.ndarray, alpha: float) -> np.ndarray:

@@ -72,7 +72,8 @@ a robot that did not move as 0 rather than stopping the evaluation. Scores are n
 Poll tables: :func:`confusion_table` counts (executed gesture x identified gesture, plus an
 "unidentified" column), :func:`row_percentages` turns counts into Table 2's row percentages, and
 :func:`recognition_rates` gives its diagonal. Seed 000's Table 3 is the second poll question ("did the
-robot imitate the gesture?", YES rates), kept as :data:`PAPER_IMITATION_YES`.
+robot imitate the gesture?", YES rates). The paper's figures and which gesture each indicator scores
+live in the gesture registry, gest_drake.core.gestures (which dispatches: ``indicator(gesture, ...)``).
 """
 
 from __future__ import annotations
@@ -88,36 +89,6 @@ from numpy.polynomial import Polynomial
 from numpy.polynomial import polynomial as power_series
 
 from gest_drake.errors import InvalidArgument
-
-GESTURES = (1, 2, 3, 4)
-GESTURE_NAMES = {1: "greeting", 2: "fanning", 3: "rotating", 4: "closer/away"}
-
-# Seed 000, Table 1: average indicator (percent) over the 23 executions of each gesture.
-PAPER_TABLE1 = {1: 86.0, 2: 79.5, 3: 71.8, 4: 77.2}
-# Seed 000, Table 1, all columns: average, standard deviation, maximum, minimum (percent).
-PAPER_TABLE1_STATS = {
-    1: {"mean": 86.0, "std": 9.6, "max": 100.0, "min": 62.0},
-    2: {"mean": 79.5, "std": 12.4, "max": 100.0, "min": 58.1},
-    3: {"mean": 71.8, "std": 15.5, "max": 98.0, "min": 41.2},
-    4: {"mean": 77.2, "std": 17.1, "max": 100.0, "min": 47.4},
-}
-# Mean of the four Table 1 averages (78.625; the paper does not print it).
-PAPER_MEAN = 78.6
-# Seed 000, Table 2: average confusion matrix of the poll, percent of each executed gesture's (row's)
-# answers; columns: identified gesture 1, 2, 3, 4, "unidentified gesture" (the poll's "other").
-PAPER_TABLE2 = np.array(
-    [
-        [62.0, 17.9, 1.6, 14.1, 4.4],
-        [18.5, 63.0, 1.6, 11.4, 5.4],
-        [7.6, 1.6, 83.2, 3.3, 4.4],
-        [8.7, 4.4, 7.1, 39.7, 40.2],
-    ]
-)
-PAPER_TABLE2.setflags(write=False)
-# Seed 000, Table 2 diagonal: percent of each gesture's imitations that the poll identified correctly.
-PAPER_RECOGNITION = {1: 62.0, 2: 63.0, 3: 83.2, 4: 39.7}
-# Seed 000, Table 3 averages: percent YES to "Do you consider that the robot imitated the gesture?".
-PAPER_IMITATION_YES = {1: 75.0, 2: 79.4, 3: 88.0, 4: 44.0}
 
 # Below this fraction of the coordinates' magnitude a spread counts as none (floating point, not physics).
 _RELATIVE_TOLERANCE = 1e-12
@@ -175,7 +146,8 @@ _DEFAULT_CONFIG = IndicatorConfig()
 # Validation
 
 
-def _config(config: IndicatorConfig | None) -> IndicatorConfig:
+def indicator_config(config: IndicatorConfig | None) -> IndicatorConfig:
+    """``config``, or the defaults for None (InvalidArgument for anything else)."""
     if config is None:
         return _DEFAULT_CONFIG
     if not isinstance(config, IndicatorConfig):
@@ -183,7 +155,8 @@ def _config(config: IndicatorConfig | None) -> IndicatorConfig:
     return config
 
 
-def _check_path(path_xy, config: IndicatorConfig) -> np.ndarray:
+def check_path(path_xy, config: IndicatorConfig) -> np.ndarray:
+    """The path as a (T, 2) float array of at least ``config.min_points`` finite points (InvalidArgument)."""
     path = np.asarray(path_xy, dtype=float)
     if path.ndim != 2 or path.shape[1] != 2:
         raise InvalidArgument("path_xy", f"must have shape (T, 2), not {path.shape}")
@@ -372,8 +345,8 @@ def greeting_indicator(path_xy: np.ndarray, config: IndicatorConfig | None = Non
     Raises:
         InvalidArgument: a malformed path (shape, too few points, NaN).
     """
-    config = _config(config)
-    return _fit_parabolas(_check_path(path_xy, config), 1, config)
+    config = indicator_config(config)
+    return _fit_parabolas(check_path(path_xy, config), 1, config)
 
 
 def fanning_indicator(path_xy: np.ndarray, config: IndicatorConfig | None = None) -> ParabolaFit:
@@ -389,8 +362,8 @@ def fanning_indicator(path_xy: np.ndarray, config: IndicatorConfig | None = None
     Raises:
         InvalidArgument: a malformed path (shape, too few points, NaN).
     """
-    config = _config(config)
-    return _fit_parabolas(_check_path(path_xy, config), 0, config)
+    config = indicator_config(config)
+    return _fit_parabolas(check_path(path_xy, config), 0, config)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -607,8 +580,8 @@ def fit_ellipse(path_xy: np.ndarray, config: IndicatorConfig | None = None) -> E
     Raises:
         InvalidArgument: malformed points (shape, too few, NaN).
     """
-    config = _config(config)
-    path = _check_path(path_xy, config).copy()
+    config = indicator_config(config)
+    path = check_path(path_xy, config).copy()
     path.setflags(write=False)
     centroid = path.mean(axis=0)
     deviations = path - centroid
@@ -772,7 +745,7 @@ def closer_away_indicator(size: np.ndarray, times: np.ndarray | None = None,
     Raises:
         InvalidArgument: malformed size or times (shape, too few, NaN, negative area, times not increasing).
     """
-    config = _config(config)
+    config = indicator_config(config)
     area = _check_series(size, "size", config)
     if np.any(area < 0.0):
         raise InvalidArgument("size", "must be a non-negative area in px^2 (it has negative values)")
@@ -798,50 +771,6 @@ def closer_away_indicator(size: np.ndarray, times: np.ndarray | None = None,
 
 
 # ----------------------------------------------------------------------------------------------------
-# Dispatch
-
-
-def _check_gesture(gesture) -> int:
-    if isinstance(gesture, bool) or not isinstance(gesture, numbers.Integral) or int(gesture) not in GESTURES:
-        raise InvalidArgument("gesture", f"must be one of {GESTURES}, not {gesture!r}")
-    return int(gesture)
-
-
-def indicator(gesture: int, path_xy: np.ndarray, size: np.ndarray | None = None,
-              times: np.ndarray | None = None, config: IndicatorConfig | None = None) -> float:
-    """Seed 000's Table 1 indicator of one execution of a gesture, in percent [0, 100].
-
-    Args:
-        gesture: 1 greeting, 2 fanning, 3 rotating, 4 closer/away.
-        path_xy: (T, 2) end-effector path, image frame (x right, y up), pixels.
-        size: (T,) apparent hand area, px^2; required for gesture 4, ignored otherwise.
-        times: (T,) sample times for gesture 4 (None: frame indices); ignored otherwise.
-        config: segmentation settings (None: defaults).
-
-    Returns:
-        The score (see :func:`greeting_indicator`, :func:`fanning_indicator`, :func:`rotating_indicator`,
-        :func:`closer_away_indicator` for the fits themselves).
-
-    Raises:
-        InvalidArgument: an unknown gesture, malformed inputs, or no size for gesture 4.
-    """
-    gesture = _check_gesture(gesture)
-    config = _config(config)
-    path = _check_path(path_xy, config)
-    if gesture == 1:
-        return greeting_indicator(path, config).score
-    if gesture == 2:
-        return fanning_indicator(path, config).score
-    if gesture == 3:
-        return rotating_indicator(path, config).score
-    if size is None:
-        raise InvalidArgument("size", "is required for gesture 4 (closer/away): the hand area per frame")
-    if np.shape(size) != (path.shape[0],):
-        raise InvalidArgument("size", f"must have one value per path point, shape ({path.shape[0]},), not {np.shape(size)}")
-    return closer_away_indicator(size, times, config).score
-
-
-# ----------------------------------------------------------------------------------------------------
 # Poll tables (seed 000, Tables 2-3)
 
 
@@ -864,13 +793,13 @@ def _check_label_array(values, name: str) -> np.ndarray:
     return array.astype(np.int64)
 
 
-def confusion_table(true: np.ndarray, predicted: np.ndarray, labels: tuple[int, ...] = GESTURES) -> np.ndarray:
+def confusion_table(true: np.ndarray, predicted: np.ndarray, labels: tuple[int, ...]) -> np.ndarray:
     """Counts of (executed, identified) gestures, as seed 000's Table 2 but in counts.
 
     Args:
         true: (n,) executed gestures, each in ``labels``.
         predicted: (n,) identified gestures, each in ``labels`` or 0 for unidentified ("other").
-        labels: the gesture labels, in row/column order (default 1, 2, 3, 4).
+        labels: the gesture labels, in row/column order (gest_drake.core.gestures.GESTURES.ids).
 
     Returns:
         (L, L + 1) int64 counts: row i = executed labels[i], column j < L = identified labels[j], last

@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM
+from gest_drake.core.gestures import GESTURES
+from gest_drake.demonstrator.gestures import RANDOM
 from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
 from gest_drake.errors import GestDrakeError, InvalidArgument
 from gest_drake.parallel import map_in_processes
@@ -151,9 +152,9 @@ def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int =
 
 
 def plan_takes(settings: DatasetSettings) -> list[TakeSpec]:
-    """The takes of a dataset with ``settings``, in manifest order (gestures 1-4, then random)."""
+    """The takes of a dataset with ``settings``, in manifest order (each gesture in id order, then random)."""
     takes = []
-    for gesture in GESTURE_NAMES:
+    for gesture in GESTURES.ids:
         for index in range(settings.per_gesture):
             split = "train" if index < settings.train_per_gesture else "validation"
             takes.append(sample_take(f"g{gesture}_{index:03d}", gesture, split,
@@ -376,9 +377,22 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
     if todo or not (out_dir / PREVIEW).exists():
         from gest_drake.demonstrator.preview import write_preview
 
-        write_preview(out_dir)
+        write_preview(out_dir, _preview_takes(out_dir))
     return DatasetSummary(planned=len(takes), written=len(todo), skipped=len(takes) - len(todo),
                           elapsed_s=time.perf_counter() - started, out_dir=out_dir)
+
+
+def _preview_takes(dataset_dir: Path):
+    """(label, frames, truth) of the first complete take of each gesture (and of random motion), loaded
+    one at a time, for the contact sheet."""
+    seen = set()
+    for entry in read_manifest(dataset_dir)["takes"]:
+        gesture = entry["gesture"]
+        if gesture in seen or not is_take_complete(dataset_dir, entry["id"]):
+            continue
+        seen.add(gesture)
+        name = GESTURES[gesture].name if gesture in GESTURES else "random motion"
+        yield (f"{entry['id']}: {name}", *load_take(dataset_dir, entry["id"]))
 
 
 def read_manifest(dataset_dir: os.PathLike | str) -> dict:

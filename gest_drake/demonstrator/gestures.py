@@ -5,6 +5,11 @@ is a function of time that returns joint angles (T x 6, radians) in the order of
 ``gest_drake.robot.models.JOINT_NAMES``. Variation within a gesture (speed, amplitude, cycles, start
 pose) comes from :class:`MotionParams`, which a take samples from its seed.
 
+Which gestures exist is the gesture registry's business (gest_drake.core.gestures.GESTURES); each entry
+names the key of its motion in :data:`MOTIONS`, registered here: ``forearm_swing`` (gesture 1),
+``hand_fan`` (2), ``arm_circle`` (3), ``reach_along_ray`` (4). A new gesture adds a :class:`Motion`
+(:func:`periodic_motion` for an oscillation about a pose) under the key its entry names.
+
 - 1 greeting ("hello"): the forearm, held up with the upper arm out to the side, swings side to side
   about the elbow (elbow flexion with a little shoulder abduction): an arc wider than tall.
 - 2 fanning: with the forearm raised in front and the palm turned down, the hand moves up and down
@@ -19,38 +24,18 @@ pose) comes from :class:`MotionParams`, which a take samples from its seed.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import Callable
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-GESTURE_NAMES = {1: "greeting", 2: "fanning", 3: "rotating", 4: "closer_away"}
+from gest_drake.core.gestures import GESTURES
+
 RANDOM = "random"
 
 # Joint limits of the demonstrator's right arm, radians (models/demonstrator.sdf; a test checks they agree).
 LOWER = np.array([-1.0, -0.3, -1.7, 0.0, -1.6, -1.2])
 UPPER = np.array([3.0, 2.8, 1.7, 2.6, 1.6, 1.2])
-
-# Centre pose and per-joint oscillation (amplitude, phase) of the periodic gestures 1-3.
-_PERIODIC = {
-    1: dict(pose=[0.0, 1.40, -1.50, 1.45, 0.0, 0.0], amplitude=[0.0, 0.10, 0.0, 0.50, 0.0, 0.0],
-            phase=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-    2: dict(pose=[0.85, 0.30, 0.0, 1.30, 1.50, 0.0], amplitude=[0.0, 0.0, 0.0, 0.45, 0.0, 0.80],
-            phase=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-    # Abduction lags flexion by a quarter period: counterclockwise on screen (positive signed area).
-    3: dict(pose=[0.90, 0.35, 0.0, 0.50, 0.0, 0.0], amplitude=[0.28, 0.28, 0.0, 0.0, 0.0, 0.0],
-            phase=[0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0]),
-}
-
-# Gesture 4: keyframes from the retracted to the extended arm, solved (least squares on the
-# demonstrator's forward kinematics, nominal body and camera) so that the hand stays on one camera ray.
-_CLOSER_AWAY_KEYS = np.array([
-    [0.556, 1.153, 0.000, 2.100, 0.200, 0.300],
-    [0.857, 0.630, 0.245, 1.612, 0.525, -0.050],
-    [1.038, 0.340, 0.218, 1.125, 0.850, -0.400],
-    [1.235, 0.180, 0.099, 0.638, 1.175, -0.750],
-    [1.450, 0.150, 0.000, 0.150, 1.500, -1.100],
-])
-_CLOSER_AWAY_SPLINE = CubicSpline(np.linspace(0.0, 1.0, len(_CLOSER_AWAY_KEYS)), _CLOSER_AWAY_KEYS, axis=0)
 
 
 @dataclass(frozen=True)
@@ -59,7 +44,8 @@ class MotionParams:
 
     Attributes:
         frequency_hz: cycles per second (speed).
-        amplitude: scale of the oscillation (gestures 1-3) or of the reach (gesture 4, 1 = full reach).
+        amplitude: scale of the oscillation (periodic motions) or of the reach (the reach along the
+            camera ray, 1 = full reach).
         cycles: number of cycles performed; the take lasts cycles / frequency_hz seconds.
         phase: start phase, radians (where in the cycle the take starts).
         pose_offset: offset added to the gesture's centre pose, radians (6).
@@ -87,8 +73,82 @@ class MotionParams:
         return cls(**data)
 
 
+@dataclass(frozen=True)
+class Motion:
+    """How the demonstrator performs a gesture.
+
+    Attributes:
+        trajectory: ``trajectory(motion, t)`` -> joint angles (T x 6, radians, before clipping to the
+            limits) of a performance ``motion`` (MotionParams) at times ``t`` (T x 1, seconds).
+        amplitude_range: a performance's amplitude is drawn uniformly from this range.
+        pose_offset_scale: scale of the random offset (normal, 0.06 rad per joint) of the centre pose.
+    """
+
+    trajectory: Callable[[MotionParams, np.ndarray], np.ndarray]
+    amplitude_range: tuple[float, float] = (0.75, 1.25)
+    pose_offset_scale: float = 1.0
+
+
+def periodic_motion(pose, amplitude, phase=(0.0,) * 6, **variation) -> Motion:
+    """A motion that oscillates the joints about ``pose`` (6, rad), joint j by ``amplitude[j]`` (rad)
+    with phase ``phase[j]``, at the performance's frequency and scaled by its amplitude.
+
+    ``variation``: Motion's amplitude_range, pose_offset_scale."""
+    pose, amplitude, phase = (np.asarray(v, dtype=float)[None] for v in (pose, amplitude, phase))
+
+    def trajectory(motion: MotionParams, t: np.ndarray) -> np.ndarray:
+        angle = 2 * np.pi * motion.frequency_hz * t + motion.phase + phase
+        return pose + np.asarray(motion.pose_offset)[None] + motion.amplitude * amplitude * np.sin(angle)
+
+    return Motion(trajectory, **variation)
+
+
+# Gesture 4: keyframes from the retracted to the extended arm, solved (least squares on the
+# demonstrator's forward kinematics, nominal body and camera) so that the hand stays on one camera ray.
+_REACH_KEYS = np.array([
+    [0.556, 1.153, 0.000, 2.100, 0.200, 0.300],
+    [0.857, 0.630, 0.245, 1.612, 0.525, -0.050],
+    [1.038, 0.340, 0.218, 1.125, 0.850, -0.400],
+    [1.235, 0.180, 0.099, 0.638, 1.175, -0.750],
+    [1.450, 0.150, 0.000, 0.150, 1.500, -1.100],
+])
+_REACH_SPLINE = CubicSpline(np.linspace(0.0, 1.0, len(_REACH_KEYS)), _REACH_KEYS, axis=0)
+
+
+def _reach_along_ray(motion: MotionParams, t: np.ndarray) -> np.ndarray:
+    # One cycle: retracted -> extended -> retracted; s is the fraction of the reach.
+    s = motion.amplitude * 0.5 * (1.0 - np.cos(2 * np.pi * motion.frequency_hz * t[:, 0] + motion.phase))
+    return _REACH_SPLINE(s) + np.asarray(motion.pose_offset)[None]
+
+
+# The motions, by the key a gesture's registry entry names.
+MOTIONS: dict[str, Motion] = {
+    "forearm_swing": periodic_motion(pose=[0.0, 1.40, -1.50, 1.45, 0.0, 0.0],
+                                     amplitude=[0.0, 0.10, 0.0, 0.50, 0.0, 0.0]),
+    "hand_fan": periodic_motion(pose=[0.85, 0.30, 0.0, 1.30, 1.50, 0.0],
+                                amplitude=[0.0, 0.0, 0.0, 0.45, 0.0, 0.80]),
+    # Abduction lags flexion by a quarter period: counterclockwise on screen (positive signed area).
+    "arm_circle": periodic_motion(pose=[0.90, 0.35, 0.0, 0.50, 0.0, 0.0],
+                                  amplitude=[0.28, 0.28, 0.0, 0.0, 0.0, 0.0],
+                                  phase=[0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0]),
+    # the reach must stay on the camera ray: a smaller offset, nearly full reach
+    "reach_along_ray": Motion(_reach_along_ray, amplitude_range=(0.8, 1.0), pose_offset_scale=0.5),
+}
+
+
+def motion_of(gesture) -> Motion:
+    """The demonstrator's motion for a gesture id (ValueError for an unknown gesture or motion)."""
+    if isinstance(gesture, bool) or gesture not in GESTURES:
+        raise ValueError(f"gesture must be one of {GESTURES.ids} or {RANDOM!r}, not {gesture!r}")
+    key = GESTURES[gesture].motion
+    if key not in MOTIONS:
+        raise ValueError(f"gesture {gesture} ({GESTURES[gesture].name}) names the motion {key!r}, which "
+                         f"gest_drake.demonstrator.gestures.MOTIONS does not have")
+    return MOTIONS[key]
+
+
 def sample_motion(gesture, rng: np.random.Generator) -> MotionParams:
-    """Draws a performance of ``gesture`` (1-4 or "random") from ``rng``."""
+    """Draws a performance of ``gesture`` (a registered id or "random") from ``rng``."""
     if gesture == RANDOM:
         n_terms = 3
         centre = rng.uniform([0.3, 0.1, -0.6, 0.4, -0.8, -0.5], [1.4, 1.0, 0.6, 1.8, 0.8, 0.5])
@@ -100,14 +160,9 @@ def sample_motion(gesture, rng: np.random.Generator) -> MotionParams:
         )
         return MotionParams(frequency_hz=1.0, amplitude=1.0, cycles=float(rng.uniform(2.5, 4.5)), phase=0.0,
                             random_terms=terms)
-    if gesture not in GESTURE_NAMES:
-        raise ValueError(f"gesture must be 1-4 or 'random', not {gesture!r}")
-    offset = rng.normal(0.0, 0.06, size=6)
-    if gesture == 4:
-        offset *= 0.5  # the reach must stay on the camera ray
-        amplitude = rng.uniform(0.8, 1.0)
-    else:
-        amplitude = rng.uniform(0.75, 1.25)
+    performed = motion_of(gesture)
+    offset = rng.normal(0.0, 0.06, size=6) * performed.pose_offset_scale
+    amplitude = rng.uniform(*performed.amplitude_range)
     return MotionParams(
         frequency_hz=float(rng.uniform(0.6, 1.2)),
         amplitude=float(amplitude),
@@ -127,15 +182,6 @@ def joint_trajectory(gesture, motion: MotionParams, times: np.ndarray) -> np.nda
         phase = np.asarray(terms["phase"])[None]
         wave = np.sum(amp * np.sin(2 * np.pi * freq * t[..., None] + phase), axis=-1)
         q = np.asarray(terms["centre"])[None] + wave
-    elif gesture == 4:
-        # One cycle: retracted -> extended -> retracted; s is the fraction of the reach.
-        s = motion.amplitude * 0.5 * (1.0 - np.cos(2 * np.pi * motion.frequency_hz * t[:, 0] + motion.phase))
-        q = _CLOSER_AWAY_SPLINE(s) + np.asarray(motion.pose_offset)[None]
-    elif gesture in _PERIODIC:
-        spec = _PERIODIC[gesture]
-        angle = 2 * np.pi * motion.frequency_hz * t + motion.phase + np.asarray(spec["phase"])[None]
-        q = (np.asarray(spec["pose"])[None] + np.asarray(motion.pose_offset)[None]
-             + motion.amplitude * np.asarray(spec["amplitude"])[None] * np.sin(angle))
     else:
-        raise ValueError(f"gesture must be 1-4 or 'random', not {gesture!r}")
+        q = motion_of(gesture).trajectory(motion, t)
     return np.clip(q, LOWER, UPPER)

@@ -1,16 +1,17 @@
 """A contact sheet of a dataset: one row per gesture, a few frames of its first take with the true hand
-path drawn, so that a user sees at a glance what was rendered."""
+path drawn, so that a user sees at a glance what was rendered. It draws the takes it is handed
+(gest_drake.demonstrator.dataset chooses and loads them)."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Iterable
 
 import cv2
 import numpy as np
 
 from gest_drake.core.camera import image_to_pixel
-from gest_drake.demonstrator.gestures import GESTURE_NAMES
 from gest_drake.store import atomic_path
 
 PREVIEW = "preview.png"
@@ -39,22 +40,13 @@ def _row(frames: np.ndarray, truth: dict, label: str, columns: int) -> np.ndarra
     return row
 
 
-def write_preview(dataset_dir: os.PathLike | str, columns: int = 4) -> Path:
-    """Writes ``preview.png`` into the dataset folder and returns its path: for gestures 1-4 (and random
-    motion, if any) the first take's frames, with the true hand path (yellow) and position (red)."""
-    from gest_drake.demonstrator.dataset import is_take_complete, load_take, read_manifest
-
+def write_preview(dataset_dir: os.PathLike | str, takes: Iterable[tuple[str, np.ndarray, dict]],
+                  columns: int = 4) -> Path:
+    """Writes ``preview.png`` into the dataset folder and returns its path: one row per take of ``takes``
+    (label, frames T x H x W x 3 RGB, truth arrays), ``columns`` of its frames with the true hand path
+    (yellow) and position (red)."""
     dataset_dir = Path(dataset_dir)
-    rows = []
-    seen = set()
-    for entry in read_manifest(dataset_dir)["takes"]:
-        gesture = entry["gesture"]
-        if gesture in seen or not is_take_complete(dataset_dir, entry["id"]):
-            continue
-        seen.add(gesture)
-        frames, truth = load_take(dataset_dir, entry["id"])
-        name = GESTURE_NAMES.get(gesture, "random motion")
-        rows.append(_row(frames, truth, f"{entry['id']}: {name}", columns))
+    rows = [_row(frames, truth, label, columns) for label, frames, truth in takes]
     if not rows:
         raise ValueError(f"{dataset_dir} has no complete take to preview")
     width = max(row.shape[1] for row in rows)

@@ -12,6 +12,7 @@ at the take's frame times (a periodic event at ``fps``, or ``render_take`` below
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -148,7 +149,8 @@ def build_demonstrator_diagram(spec: TakeSpec) -> DemonstratorDiagram:
 
     add_take_renderers(scene_graph, plant.get_source_id(), spec)
     source_id = plant.get_source_id()
-    source = builder.AddNamedSystem("gesture_source", GestureJointSource(spec.gesture, spec.motion))
+    source = builder.AddNamedSystem("gesture_source", GestureJointSource(
+        functools.partial(joint_trajectory, spec.gesture, spec.motion)))
     to_poses = builder.AddNamedSystem("joints_to_poses", MultibodyPositionToGeometryPose(plant))
     builder.Connect(source.get_output_port(), to_poses.get_input_port())
     builder.Connect(to_poses.get_output_port(), scene_graph.get_source_pose_port(source_id))

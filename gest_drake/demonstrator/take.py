@@ -11,7 +11,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM, MotionParams, sample_motion
+from gest_drake.core.gestures import GESTURES
+from gest_drake.demonstrator.gestures import RANDOM, MotionParams, sample_motion
 
 DEFAULT_SIZE = (160, 120)
 DEFAULT_FPS = 30.0
@@ -46,7 +47,7 @@ class TakeSpec:
 
     Attributes:
         take_id: unique name within a dataset, used for its file names.
-        gesture: 1-4 or "random".
+        gesture: a gesture id (gest_drake.core.gestures.GESTURES) or "random".
         split: "train" or "validation".
         seed: the take's own seed (also seeds the sensor noise).
         width, height, fps: video format.
@@ -139,8 +140,8 @@ def _random_colour(rng: np.random.Generator, avoid_hue_deg=(0.0, 50.0), sat=(0.2
 def sample_take(take_id: str, gesture, split: str, seed: int, width: int = DEFAULT_SIZE[0],
                 height: int = DEFAULT_SIZE[1], fps: float = DEFAULT_FPS, glove: bool = False) -> TakeSpec:
     """Draws a take of ``gesture`` from ``seed``: body, motion, camera, lighting, colours, clutter, noise."""
-    if gesture != RANDOM and gesture not in GESTURE_NAMES:
-        raise ValueError(f"gesture must be 1-4 or 'random', not {gesture!r}")
+    if gesture != RANDOM and gesture not in GESTURES:
+        raise ValueError(f"gesture must be one of {GESTURES.ids} or {RANDOM!r}, not {gesture!r}")
     rng = np.random.default_rng(seed)
     body_scale = float(rng.uniform(0.9, 1.1))
     arm_scale = float(body_scale * rng.uniform(0.93, 1.07))

@@ -12,8 +12,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from gest_drake.core.features import (FRAME_FEATURES, TAKE_FEATURES, TAKE_SUMS_SIZE, VISUOMOTOR_SMOOTHING, TakeSums,
-                                      angle_distribution, direction_distribution, frame_features)
+from gest_drake.core.features import (FRAME_FEATURES, TAKE_FEATURES, TAKE_SUMS_SIZE, TakeSums, angle_distribution,
+                                      direction_distribution, frame_features)
+from gest_drake.core.presets import Preset, preset_of
 from gest_drake.core.snn import N_NEURONS, SNNState
 from gest_drake.systems.timing import CLASSIFY_OFFSET, SMOOTH_OFFSET
 
@@ -27,25 +28,26 @@ class VisuomotorMap(LeafSystem):
 
     Input ports (frame k's perception outputs): ``histogram`` (36), ``v1_mt`` (3 x 12 x N ndarray),
     ``hand_state`` (4: found, x, y, area; image frame), ``theta`` (6); and ``gesture`` (3, the
-    GestureClassifier's output after frame k: [gesture 1-4 or 0, node, distance]; may stay unconnected).
+    GestureClassifier's output after frame k: [gesture id or 0, node, distance]; may stay unconnected).
     Output ports:
         raw_joint_angles (6): frame k's features mapped by ``gesture_grnns[gesture]`` (the GRNN of the
             gesture recognised so far, gest_drake.model.GestureModel.joint_angles) or, with no such GRNN,
             no gesture or the port unconnected, by ``grnn``; clipped to the arm's limits (radians,
             JOINT_NAMES order); direct feedthrough from the inputs only.
         joint_angles (6): their exponential moving average y_k = a raw_k + (1 - a) y_{k-1}
-            (gest_drake.core.features.VISUOMOTOR_SMOOTHING; a = 1 is the raw output), a discrete state
+            (the preset's visuomotor_smoothing; a = 1 is the raw output), a discrete state
             updated at t_k + 0.3 / fps: frames 0..k from then, no direct feedthrough.
     """
 
-    def __init__(self, grnn, preset: str, image_height: int, neuron_shape: tuple, lower: np.ndarray,
+    def __init__(self, grnn, preset: Preset | str, image_height: int, neuron_shape: tuple, lower: np.ndarray,
                  upper: np.ndarray, fps: float = 30.0, smoothing: float | None = None,
                  gesture_grnns: dict | None = None):
         super().__init__()
+        preset = preset_of(preset)
         self._grnn, self._preset, self._height = grnn, preset, int(image_height)
         self._gesture_grnns = dict(gesture_grnns or {})
         self._lower, self._upper = np.asarray(lower, float), np.asarray(upper, float)
-        self._alpha = VISUOMOTOR_SMOOTHING[preset] if smoothing is None else float(smoothing)
+        self._alpha = preset.visuomotor_smoothing if smoothing is None else float(smoothing)
         self._histogram = self.DeclareVectorInputPort("histogram", 36)
         self._v1_mt = _responses_port(self, "v1_mt", neuron_shape)
         self._hand = self.DeclareVectorInputPort("hand_state", 4)
@@ -59,7 +61,7 @@ class VisuomotorMap(LeafSystem):
         self.DeclareVectorOutputPort("joint_angles", BasicVector(6), self._calc_smoothed,
                                      prerequisites_of_calc={self.discrete_state_ticket(self._smoothed)})
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / fps, SMOOTH_OFFSET / fps, self._update)
-        self.feature_count = FRAME_FEATURES[preset]
+        self.feature_count = FRAME_FEATURES[preset.name]
 
     def _calc_raw(self, context, output) -> None:
         row = frame_features(self._preset, self._histogram.Eval(context),
@@ -90,7 +92,7 @@ class GestureClassifier(LeafSystem):
     (state only, frames 0..k from t_k + 0.3 / fps):
         pulses (25): the SNN's pulses of frame k.
         take_features: the SOM input of the take so far (TAKE_FEATURES[preset]).
-        gesture (3): [gesture 1-4 or 0 = unidentified, SOM node (row * cols + col), distance to it].
+        gesture (3): [gesture id or 0 = unidentified, SOM node (row * cols + col), distance to it].
     """
 
     def __init__(self, recogniser, image_size: tuple[int, int], neuron_shape: tuple, fps: float):
@@ -107,7 +109,7 @@ class GestureClassifier(LeafSystem):
         state = {self.discrete_state_ticket(self._snn), self.discrete_state_ticket(self._sums)}
         self.DeclareVectorOutputPort("pulses", BasicVector(N_NEURONS), self._calc_pulses,
                                      prerequisites_of_calc=state)
-        self.DeclareVectorOutputPort("take_features", BasicVector(TAKE_FEATURES[recogniser.preset]),
+        self.DeclareVectorOutputPort("take_features", BasicVector(TAKE_FEATURES[preset_of(recogniser.preset).name]),
                                      self._calc_features, prerequisites_of_calc=state)
         self.DeclareVectorOutputPort("gesture", BasicVector(3), self._calc_gesture, prerequisites_of_calc=state)
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / fps, CLASSIFY_OFFSET / fps, self._update)
