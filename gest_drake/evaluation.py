@@ -177,7 +177,7 @@ class _Takes:
 
 def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
              real: os.PathLike | str | None = None, jobs: int = 1, seed: int = 0, progress: bool = True,
-             ssga_budget: int | None = None, observer: bool = True,
+             ssga_budget: int | None = None, observer: bool = True, force: bool = False,
              train_observations: list[dict] | None = None) -> dict:
     """Evaluates a model on a dataset's validation takes and writes the report folder (atomically).
 
@@ -193,6 +193,8 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         progress: progress bars on stderr.
         ssga_budget: SSGA-2 evaluations per configuration (default: the paper's 1000 T).
         observer: run the automated observer (rendering every imitation).
+        force: replace a report folder at ``out_dir``; a folder holding anything else is refused
+            whatever ``force`` (gest_drake.store.prepare_output_folder).
         train_observations: the training takes' observations when the caller has them already (what
             ``gest_drake.training.train_model`` returns, observed with the same ``seed``), so they are
             not observed twice; None: observed here.
@@ -204,13 +206,13 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
     from gest_drake.store import atomic_directory
     from gest_drake.training import dataset_takes
 
-    out_dir = _check_arguments(out_dir, jobs, ssga_budget)
+    out_dir = _check_arguments(out_dir, jobs, ssga_budget, force)
     started = time.perf_counter()
     given = GestureModel.load(model_dir)
     validation = dataset_takes(dataset, "validation", gestures_only=False)
     pool = ProcessPool(jobs)
     try:
-        with atomic_directory(out_dir) as report:
+        with atomic_directory(out_dir, kind="report") as report:
             run = _Run(Path(dataset), report, pool, jobs, seed, progress, ssga_budget, {})
             folders = _train_other_preset(run, given, Path(model_dir), train_observations)
             takes = _observe(run, validation)
@@ -234,16 +236,15 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
     return results_for_file
 
 
-def _check_arguments(out_dir, jobs, ssga_budget) -> Path:
+def _check_arguments(out_dir, jobs, ssga_budget, force: bool) -> Path:
+    from gest_drake.store import prepare_output_folder
+
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
     if ssga_budget is not None and (not isinstance(ssga_budget, int) or ssga_budget < 1):
         raise InvalidArgument("ssga_budget", f"must be a positive integer, not {ssga_budget!r}")
     out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InvalidArgument("out", f"{out_dir} exists and is not a folder")
-    if not out_dir.resolve().parent.is_dir():
-        raise InvalidArgument("out", f"names a folder inside one that does not exist: {out_dir.parent}")
+    prepare_output_folder(out_dir, "report", force)
     return out_dir
 
 
@@ -273,15 +274,17 @@ def _observe(run: _Run, validation) -> _Takes:
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.observe import observe_videos
     from gest_drake.store import load_npz
+    from gest_drake.training import check_take_lengths
 
     started = time.perf_counter()
     observations = observe_videos(validation.video_paths(), seed=run.seed, jobs=run.jobs, progress=run.progress,
                                   desc="observing validation takes")
     run.timings["observe_s"] = time.perf_counter() - started
     entries = validation.entries
+    truths = [load_npz(run.dataset / e["truth"]) for e in entries]
+    check_take_lengths(validation, observations, [truth["joint_angles"] for truth in truths])
     specs = [TakeSpec.from_json(entry["demonstrator"]) for entry in entries]
-    return _Takes(entries, np.array(validation.labels), [load_npz(run.dataset / e["truth"]) for e in entries], specs,
-                  observations, [_retarget(o, spec) for o, spec in zip(observations, specs)],
+    return _Takes(entries, np.array(validation.labels), truths, specs, observations, [_retarget(o, spec) for o, spec in zip(observations, specs)],
                   validation.video_paths())
 
 
