@@ -2,8 +2,8 @@
 no circles, core imports nothing outside core but gest_drake.errors, and no layer imports a higher one.
 
 Layers, lowest first: base (the package itself and errors) < core < systems, robot and the file
-utilities (store, video, parallel) < demonstrator < the jobs (every other module at the top level) <
-cli. A module may import its own layer and the ones below.
+utilities (store, video, parallel, progress) < demonstrator < the jobs (every other module at the top
+level) < cli. A module may import its own layer and the ones below.
 """
 
 from __future__ import annotations
@@ -19,9 +19,11 @@ PACKAGE = Path(__file__).resolve().parent.parent / "gest_drake"
 BASE, CORE, SYSTEMS, DEMONSTRATOR, JOBS, CLI = range(6)
 LAYER_NAMES = ("base", "core", "systems/robot", "demonstrator", "jobs", "cli")
 _PACKAGE_LAYERS = {"core": CORE, "systems": SYSTEMS, "robot": SYSTEMS, "demonstrator": DEMONSTRATOR}
+# Top-level modules are jobs unless listed here: the file and process utilities sit with systems (a
+# systems module reads videos, the demonstrator writes datasets through them).
 _MODULE_LAYERS = {"gest_drake": BASE, "gest_drake.errors": BASE, "gest_drake.store": SYSTEMS,
-                  "gest_drake.video": SYSTEMS, "gest_drake.parallel": SYSTEMS, "gest_drake.cli": CLI,
-                  "gest_drake.__main__": CLI}
+                  "gest_drake.video": SYSTEMS, "gest_drake.parallel": SYSTEMS, "gest_drake.progress": SYSTEMS,
+                  "gest_drake.cli": CLI, "gest_drake.__main__": CLI}
 
 
 def _modules(package: Path = PACKAGE) -> dict[str, Path]:
