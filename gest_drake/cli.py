@@ -29,10 +29,7 @@ EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a reader that stopped early (| head)
 
 # Bounds of the numeric options (README, "Commands"), checked while parsing: before any side effect.
-SEED_MAX = 2**32 - 1
-JOBS_MAX = 64
-SSGA_BUDGET_MAX = 1_000_000
-FRAME_MAX = 10_000_000
+from gest_drake.bounds import FRAME_MAX, JOBS_MAX, SEED_MAX, SSGA_BUDGET_MAX  # noqa: E402
 
 DESCRIPTION = """\
 Robot imitation of human arm gestures from monocular video, as a Drake systems diagram.
@@ -108,6 +105,17 @@ def _number(minimum: float, maximum: float) -> Callable[[str], float]:
     return parse
 
 
+def _size(text: str) -> str:
+    """An argparse type: WIDTHxHEIGHT within gest_drake.bounds (kept as text; the job parses it again)."""
+    from gest_drake.bounds import parse_size
+
+    try:
+        parse_size(text)
+    except InvalidArgument as error:
+        raise argparse.ArgumentTypeError(error.problem) from None
+    return text
+
+
 def _add_seed(parser, what: str) -> None:
     parser.add_argument("--seed", type=_whole(0, SEED_MAX), default=0, metavar="N", help=what)
 
@@ -121,7 +129,7 @@ def _add_jobs(parser, what: str, default: int | None = 1) -> None:
 
 
 def _add_dataset(subparsers) -> None:
-    from gest_drake.demonstrator import dataset
+    from gest_drake import bounds as dataset  # the dataset's bounds and defaults, without importing it
 
     parser = subparsers.add_parser(
         "dataset", help="render a dataset of simulated gesture videos with ground truth",
@@ -140,12 +148,22 @@ def _add_dataset(subparsers) -> None:
                         help="extra validation takes of random motion")
     _add_seed(parser, "dataset seed: the same seed, the same dataset")
     (min_w, min_h), (max_w, max_h) = dataset.MIN_SIZE, dataset.MAX_SIZE
-    parser.add_argument("--size", default="160x120", metavar="WxH",
+    parser.add_argument("--size", type=_size, default="160x120", metavar="WxH",
                         help=f"video size WIDTHxHEIGHT in pixels, from {min_w}x{min_h} to {max_w}x{max_h}")
     parser.add_argument("--fps", type=_number(*dataset.FPS_RANGE), metavar="HZ", default=30.0,
                         help=f"frame rate, {dataset.FPS_RANGE[0]:g} to {dataset.FPS_RANGE[1]:g}")
     _add_jobs(parser, "takes rendered in parallel (does not change the result)")
     parser.add_argument("--glove", action="store_true", help="the demonstrator wears a blue glove")
+    parser.add_argument("--realism", action="store_true",
+                        help="takes that look like webcam footage: full body at 1.5-4 m anywhere in the frame, short "
+                             "sleeves on part of them, a furnished room with bright windows, motion blur, exposure, "
+                             "white balance, noise and low-quality Motion-JPEG, gestures at 0.5-2 Hz")
+    parser.add_argument("--mixed-format", action="store_true",
+                        help="with --realism: each take draws its size (160x120 to 640x480) and frame rate "
+                             "(15-30 fps) instead of --size and --fps")
+    parser.add_argument("--negatives", type=_whole(0, dataset.MAX_TAKES), metavar="N", default=0,
+                        help="takes of motions that are none of the gestures (clockwise circles, horizontal sweeps, "
+                             "idle, touching the face, arms crossing), gesture 'none'")
     parser.add_argument("--quiet", action="store_true",
                         help="print nothing but errors (no progress bar, no summary)")
     parser.set_defaults(run=_run_dataset, parser=parser)
@@ -156,7 +174,8 @@ def _run_dataset(args: argparse.Namespace) -> int:
 
     summary = write_dataset(args.out_dir, per_gesture=args.per_gesture, train_per_gesture=args.train_per_gesture,
                             random=args.random, seed=args.seed, size=args.size, fps=args.fps, jobs=args.jobs,
-                            glove=args.glove, progress=not args.quiet)
+                            glove=args.glove, progress=not args.quiet, realism=args.realism,
+                            mixed_format=args.mixed_format, negatives=args.negatives)
     if not args.quiet:
         print(f"dataset {summary.out_dir}: {summary.planned} takes, {summary.written} written, "
               f"{summary.skipped} skipped (complete already), {summary.elapsed_s:.1f} s")
@@ -206,6 +225,25 @@ def _run_bench(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------------------------------
+# perception settings shared by observe, train, imitate, evaluate and figure
+
+
+def _add_glove(parser, help: str = "track a blue glove instead of skin (the colour model of 'dataset --glove')"):
+    parser.add_argument("--glove", action="store_true", help=help)
+
+
+def _perception(args: argparse.Namespace, model=None):
+    """The PerceptionConfig of a command: ``model``'s (or the defaults), the glove's colour model with
+    --glove, tracker seed --seed."""
+    from gest_drake.core.perception import PerceptionConfig
+
+    config = PerceptionConfig.of_model(model) if model is not None else PerceptionConfig()
+    if getattr(args, "glove", False):
+        config = config.replace(colour="glove")
+    return config.with_seed(args.seed)
+
+
+# --------------------------------------------------------------------------------------------------
 # observe
 
 
@@ -224,21 +262,21 @@ def _add_observe(subparsers) -> None:
                         help="print the results as JSON Lines: one object per frame (frame, time_s, found, "
                              "centroid, area, theta, histogram, direction)")
     _add_seed(parser, "seed of the SSGA-1 tracker")
+    _add_glove(parser)
     parser.set_defaults(run=_run_observe, parser=parser)
 
 
 def _run_observe(args: argparse.Namespace) -> int:
     import json
 
-    from gest_drake.diagrams import build_perception_diagram, run_perception
-    from gest_drake.store import check_input_file, check_output_file, save_npz_atomic
-    from gest_drake.systems.video_source import VideoSource
+    from gest_drake.observe import observe
+    from gest_drake.store import check_output_file, save_npz_atomic
+    from gest_drake.video import check_video_file
 
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     if args.out:
         check_output_file(args.out, "out")
-    perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
-    result = run_perception(perception, keep_mst=args.mst, progress=not args.json)
+    result = observe(args.video, _perception(args), keep_mst=args.mst, progress=not args.json)
     if args.out:
         save_npz_atomic(args.out, **result)
     if args.json:
@@ -276,7 +314,8 @@ def _add_demo(subparsers) -> None:
                     "of random motion), trains the default preset, evaluates both presets and both imitation "
                     "modes with the automated observer (report.md beside the papers' tables), and records one "
                     "trajectory-mode imitation per gesture to a self-contained HTML file. A few minutes on "
-                    "two cores; running it again reuses the dataset.",
+                    "two cores. Running it again on the same DIR needs --force (it replaces the model, report and "
+                    "recordings) and reuses the dataset.",
         formatter_class=_HelpFormatter)
     parser.add_argument("--out", default="gest-drake-demo", metavar="DIR", help="folder for everything")
     _add_jobs(parser, "worker processes (default: all cores)", default=None)
@@ -326,6 +365,8 @@ def _add_train(subparsers) -> None:
     parser.add_argument("--preset", choices=PRESET_NAMES, default=DEFAULT.name, help="feature preset")
     _add_jobs(parser, "videos observed in parallel (does not change the result)")
     _add_seed(parser, "seed of the trackers and the SOM")
+    _add_glove(parser, "track a blue glove instead of skin (default: the dataset's own: the glove when it was "
+                       "rendered with 'dataset --glove'); the model records it for imitate and evaluate")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
     parser.set_defaults(run=_run_train, parser=parser)
 
@@ -334,7 +375,8 @@ def _run_train(args: argparse.Namespace) -> int:
     from gest_drake.training import train_model
 
     model, _ = train_model(args.dataset, args.out, preset=args.preset, jobs=args.jobs, seed=args.seed,
-                           progress=not args.quiet, force=args.force)
+                           progress=not args.quiet, force=args.force,
+                           perception=_perception(args) if args.glove else None)
     if not args.quiet:
         info = model.info
         print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes, {info['frames']} frames, "
@@ -356,9 +398,19 @@ def _add_imitate(subparsers) -> None:
                     "trajectory for the retargeted hand path, seeded from the knowledge database of the "
                     "model (MODEL_DIR/knowledge.sqlite, improved trial after trial), from Drake inverse "
                     "kinematics and from the GRNN. --html records the arm's motion beside the observed hand "
-                    "path as one self-contained HTML file (Meshcat).",
+                    "path as one self-contained HTML file (Meshcat). "
+                    "--camera N imitates a live camera instead (cv2.VideoCapture(N), visuomotor mode): "
+                    "it takes the newest frame at each frame period (dropping frames rather than falling "
+                    "behind), prints a line each time the recognised gesture changes, and stops at the end "
+                    "of the stream or on Ctrl-C with a summary (frames imitated, dropped, lag; exit status 0). "
+                    "Tests put a fake capture device in place of the camera: set GEST_DRAKE_CAPTURE="
+                    "module:callable, a factory called with N that returns an object with "
+                    "cv2.VideoCapture's isOpened/read/get/release (e.g. gest_drake.sources.FakeCapture, "
+                    "which plays a video at a set rate).",
         formatter_class=_HelpFormatter)
-    parser.add_argument("video", metavar="VIDEO", help="a colour video file")
+    parser.add_argument("video", metavar="VIDEO", nargs="?", help="a colour video file (or give --camera)")
+    parser.add_argument("--camera", type=_whole(0, 1000), metavar="N",
+                        help="imitate live from camera index N instead of a video (see above)")
     parser.add_argument("--model", required=True, metavar="MODEL_DIR", help="a model folder (gest-drake train)")
     parser.add_argument("--mode", choices=MODE_NAMES, default=VISUOMOTOR.name, help="imitation mode")
     parser.add_argument("--html", metavar="FILE.html", help="write the Meshcat recording here")
@@ -368,6 +420,7 @@ def _add_imitate(subparsers) -> None:
                         help="trajectory mode: neither read nor update the knowledge database")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
     _add_seed(parser, "seed of the tracker and of SSGA-2")
+    _add_glove(parser, "track a blue glove instead of skin (default: the colour model MODEL_DIR was trained with)")
     parser.set_defaults(run=_run_imitate, parser=parser)
 
 
@@ -377,9 +430,15 @@ def _run_imitate(args: argparse.Namespace) -> int:
     from gest_drake.imitation import imitate, new_meshcat
     from gest_drake.knowledge import KnowledgeBase
     from gest_drake.model import GestureModel
-    from gest_drake.store import check_input_file, check_output_file
+    from gest_drake.store import check_output_file
+    from gest_drake.video import check_video_file
 
-    check_input_file(args.video, "video", "video file")
+    if (args.video is None) == (args.camera is None):
+        raise InvalidArgument("video", "give a video file or --camera N, not both" if args.video else
+                              "is missing: give a video file or --camera N")
+    if args.camera is not None:
+        return _run_imitate_live(args)
+    check_video_file(args.video)
     if args.html:
         check_output_file(args.html, "html", (".html", ".htm"))
     model = GestureModel.load(args.model)
@@ -392,7 +451,7 @@ def _run_imitate(args: argparse.Namespace) -> int:
         knowledge = KnowledgeBase(model.knowledge_path)
     try:
         result = imitate(args.video, model, mode=args.mode, html=args.html, meshcat=meshcat, knowledge=knowledge,
-                         seed=args.seed, progress=not args.json)
+                         seed=args.seed, progress=not args.json, perception=_perception(args, model))
     finally:
         if knowledge is not None:
             knowledge.close()
@@ -402,6 +461,39 @@ def _run_imitate(args: argparse.Namespace) -> int:
         print(f"{args.video}: {result.frames} frames, gesture {result.gesture_name}"
               f"{'' if result.gesture is None else f' ({result.gesture})'}, SOM node {result.som_node}, "
               f"mode {result.mode}" + (f"; wrote {result.html}" if result.html else ""))
+    if args.meshcat and sys.stdin.isatty():
+        input("Meshcat is serving the arm; press Enter to exit. ")
+    return 0
+
+
+def _run_imitate_live(args: argparse.Namespace) -> int:
+    """``imitate --camera N``: gest_drake.live.imitate_live, a line per change of the verdict."""
+    import json
+
+    from gest_drake.imitation import new_meshcat
+    from gest_drake.live import imitate_live
+    from gest_drake.model import GestureModel
+    from gest_drake.sources import LiveCamera
+
+    if args.html:
+        raise InvalidArgument("html", "does not apply to --camera (a live stream has no end to record)")
+    model = GestureModel.load(args.model)
+    perception = _perception(args, model)
+    with LiveCamera(args.camera) as camera:
+        meshcat = None
+        if args.meshcat:
+            meshcat = new_meshcat()
+            print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+        if not args.json:
+            print(f"watching camera {args.camera} ({camera.size[0]}x{camera.size[1]}, {camera.fps:g} fps); "
+                  "Ctrl-C stops", file=sys.stderr, flush=True)
+
+        def changed(verdict: dict) -> None:
+            print(json.dumps(verdict) if args.json else
+                  f"frame {verdict['frame']} ({verdict['time_s']:.1f} s): {verdict['name']}", flush=True)
+
+        summary = imitate_live(camera, model, meshcat=meshcat, perception=perception, on_change=changed)
+    print(json.dumps(dict(summary=summary.to_json())) if args.json else summary.text(), flush=True)
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is serving the arm; press Enter to exit. ")
     return 0
@@ -434,6 +526,7 @@ def _add_evaluate(subparsers) -> None:
     parser.add_argument("--ssga-budget", type=_whole(1, SSGA_BUDGET_MAX), default=None, metavar="N",
                         help="SSGA-2 evaluations per configuration (default: the paper's 1000)")
     parser.add_argument("--no-observer", action="store_true", help="skip the automated observer (no rendering)")
+    _add_glove(parser, "track a blue glove instead of skin (default: the colour model MODEL_DIR was trained with)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
     parser.set_defaults(run=_run_evaluate, parser=parser)
 
@@ -441,9 +534,14 @@ def _add_evaluate(subparsers) -> None:
 def _run_evaluate(args: argparse.Namespace) -> int:
     from gest_drake.evaluation import evaluate
 
+    perception = None
+    if args.glove:
+        from gest_drake.model import GestureModel
+
+        perception = _perception(args, GestureModel.load(args.model))
     results = evaluate(args.dataset, args.model, args.out, real=args.real, jobs=args.jobs, seed=args.seed,
                        progress=not args.quiet, ssga_budget=args.ssga_budget, observer=not args.no_observer,
-                       force=args.force)
+                       force=args.force, perception=perception)
     if not args.quiet:
         print(summary_lines(results, args.out))
     return 0
@@ -500,12 +598,12 @@ def _add_figure(subparsers) -> None:
 def _run_figure(args: argparse.Namespace) -> int:
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.figures import neuron_figure
-    from gest_drake.store import check_input_file, check_output_file
-    from gest_drake.systems.video_source import VideoSource
+    from gest_drake.store import check_output_file
+    from gest_drake.video import check_video_file
 
-    check_input_file(args.video, "video", "video file")
+    check_video_file(args.video)
     check_output_file(args.out, "out", (".png",))
-    perception = build_perception_diagram(VideoSource.from_file(args.video), seed=args.seed)
+    perception = build_perception_diagram(args.video, _perception(args))
     seen = observe_frame(perception, args.frame)
     fields = perception.neurons.fields
     neuron_figure(seen[args.population], fields, args.out, frame_rgb=seen["image"], hand_mask=seen["hand_mask"],

@@ -98,18 +98,21 @@ def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, b
     return results
 
 
-def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, seed: int) -> list[int]:
+def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, perception) -> list[int]:
     """The automated observer: the imitation rendered by the take's camera, observed, classified by
-    each model. The perception is the people's (the defaults) without the face prior: the robot has no
-    face (HandConfig.face_prior)."""
-    from gest_drake.core.hand import HandConfig
+    each model. The perception is the people's (``perception``, a PerceptionConfig) without the face
+    prior: the robot has no face (HandConfig.face_prior)."""
+    import dataclasses
+
     from gest_drake.demonstrator.robot_scene import render_imitation
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.observe import observe_frames
 
     spec = TakeSpec.from_json(spec_json)
     rendered = render_imitation(spec, trajectory)
-    observation = observe_frames(rendered.frames, spec.fps, seed=seed, hand_config=HandConfig(face_prior=False))
+    observation = observe_frames(rendered.frames, spec.fps, name=f"imitation of {spec.take_id}",
+                                 perception=perception.replace(hand=dataclasses.replace(perception.hand,
+                                                                                        face_prior=False)))
     return [int(_model(folder).classify(observation).gesture) for folder in model_folders]
 
 
@@ -156,6 +159,7 @@ class _Run:
     progress: bool
     ssga_budget: int | None
     timings: dict
+    perception: object      # gest_drake.core.perception.PerceptionConfig of every observation
 
 
 @dataclass
@@ -178,7 +182,7 @@ class _Takes:
 def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
              real: os.PathLike | str | None = None, jobs: int = 1, seed: int = 0, progress: bool = True,
              ssga_budget: int | None = None, observer: bool = True, force: bool = False,
-             train_observations: list[dict] | None = None) -> dict:
+             perception=None, train_observations: list[dict] | None = None) -> dict:
     """Evaluates a model on a dataset's validation takes and writes the report folder (atomically).
 
     Args:
@@ -195,9 +199,11 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         observer: run the automated observer (rendering every imitation).
         force: replace a report folder at ``out_dir``; a folder holding anything else is refused
             whatever ``force`` (gest_drake.store.prepare_output_folder).
+        perception: gest_drake.core.perception.PerceptionConfig of every observation (default: the
+            model's, PerceptionConfig.of_model); its tracker seed is replaced by ``seed``.
         train_observations: the training takes' observations when the caller has them already (what
-            ``gest_drake.training.train_model`` returns, observed with the same ``seed``), so they are
-            not observed twice; None: observed here.
+            ``gest_drake.training.train_model`` returns for this model, observed with the same
+            ``seed`` and perception), so they are not observed twice; None: observed here.
 
     Returns:
         The results (also in results.json).
@@ -209,11 +215,14 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
     out_dir = _check_arguments(out_dir, jobs, ssga_budget, force)
     started = time.perf_counter()
     given = GestureModel.load(model_dir)
+    from gest_drake.core.perception import PerceptionConfig
+
+    perception = (perception or PerceptionConfig.of_model(given)).with_seed(seed)
     validation = dataset_takes(dataset, "validation", gestures_only=False)
     pool = ProcessPool(jobs)
     try:
         with atomic_directory(out_dir, kind="report") as report:
-            run = _Run(Path(dataset), report, pool, jobs, seed, progress, ssga_budget, {})
+            run = _Run(Path(dataset), report, pool, jobs, seed, progress, ssga_budget, {}, perception)
             folders = _train_other_preset(run, given, Path(model_dir), train_observations)
             takes = _observe(run, validation)
             results = _results_header(run, takes, given.preset, Path(model_dir))
@@ -226,7 +235,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 _automated_observer(run, takes, folders, trajectories, results)
             if real is not None:
                 real_started = time.perf_counter()
-                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget)
+                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget, perception)
                 run.timings["real_s"] = time.perf_counter() - real_started
             results["paper"] = _paper_figures()
             run.timings["total_s"] = time.perf_counter() - started
@@ -261,10 +270,11 @@ def _train_other_preset(run: _Run, given, model_dir: Path, train_observations: l
     models_dir = run.report / "models"
     models_dir.mkdir()
     if train_observations is None:
-        train_observations = observe_videos(dataset_takes(run.dataset, "train").video_paths(), seed=run.seed,
-                                            jobs=run.jobs, progress=run.progress, desc="observing training takes")
+        train_observations = observe_videos(dataset_takes(run.dataset, "train").video_paths(), jobs=run.jobs,
+                                            progress=run.progress, desc="observing training takes",
+                                            perception=run.perception)
     train_model(run.dataset, models_dir / other.name, preset=other.name, seed=run.seed, progress=False,
-                observations=train_observations)
+                observations=train_observations, perception=run.perception)
     run.timings["train_other_preset_s"] = time.perf_counter() - started
     return {given.preset.name: str(model_dir.resolve()), other.name: str((models_dir / other.name).resolve())}
 
@@ -277,8 +287,8 @@ def _observe(run: _Run, validation) -> _Takes:
     from gest_drake.training import check_take_lengths
 
     started = time.perf_counter()
-    observations = observe_videos(validation.video_paths(), seed=run.seed, jobs=run.jobs, progress=run.progress,
-                                  desc="observing validation takes")
+    observations = observe_videos(validation.video_paths(), jobs=run.jobs, progress=run.progress,
+                                  desc="observing validation takes", perception=run.perception)
     run.timings["observe_s"] = time.perf_counter() - started
     entries = validation.entries
     truths = [load_npz(run.dataset / e["truth"]) for e in entries]
@@ -401,7 +411,7 @@ def _automated_observer(run: _Run, takes: _Takes, folders: dict, trajectories: d
     started = time.perf_counter()
     order = [(preset.name, mode.name) for preset in PRESETS for mode in MODES]
     idx = takes.gesture_indices
-    calls = [(takes.entries[k]["demonstrator"], trajectories[preset][mode][k], (folders[preset],), run.seed)
+    calls = [(takes.entries[k]["demonstrator"], trajectories[preset][mode][k], (folders[preset],), run.perception)
              for preset, mode in order for k in idx]
     seen = run.pool.map(_observe_imitation, calls, run.progress, "observer (rendering imitations)", "imitation")
     for n, (preset, mode) in enumerate(order):
@@ -474,14 +484,13 @@ def _neuron_figure(takes: _Takes, seed: int):
     NEURON_FIGURE_GESTURE, or None without one."""
     from gest_drake.diagrams import build_perception_diagram, observe_frame
     from gest_drake.report import NeuronFigure
-    from gest_drake.systems.video_source import VideoSource
 
     k = next((k for k in takes.gesture_indices if takes.labels[k] == NEURON_FIGURE_GESTURE), None)
     if k is None:
         return None
     video = takes.videos[k]
-    perception = build_perception_diagram(VideoSource.from_file(video), seed=seed)
-    frame = perception.source.num_frames // 2
+    perception = build_perception_diagram(video, seed=seed)
+    frame = perception.num_frames // 2
     seen = observe_frame(perception, frame)
     fields = perception.neurons.fields
     return NeuronFigure(seen["mst"], fields, seen["image"], seen["hand_mask"],
@@ -543,7 +552,8 @@ def _fig8_speedup(plans: dict, entries, verdicts) -> dict:
                 share_within_a_third=float(np.mean([r <= 1 / 3 for r in ratios])) if ratios else None)
 
 
-def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool, budget: int | None) -> dict:
+def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool, budget: int | None,
+                   perception=None) -> dict:
     """Classifies and imitates (both modes) the labelled real clips."""
     import csv
 
@@ -560,7 +570,8 @@ def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: 
     missing = [p for p in paths if not p.is_file()]
     if missing:
         raise InvalidArgument("real", f"{missing[0]} (listed in {labels_file}) does not exist")
-    observations = observe_videos(paths, seed=seed, jobs=jobs, progress=progress, desc="observing real clips")
+    observations = observe_videos(paths, seed=seed, jobs=jobs, progress=progress, desc="observing real clips",
+                                  perception=perception)
     out = dict(clips=[row["path"] for row in rows], motion=[row.get("motion", "") for row in rows],
                labels=[int(row["gesture"]) if row["gesture"].strip() else 0 for row in rows],
                found=[float(np.mean(o["found"])) for o in observations], presets={})

@@ -75,9 +75,19 @@ def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = 
     return DatasetTakes(dataset, entries)
 
 
+def dataset_perception(dataset: os.PathLike | str):
+    """The default perception config for a dataset's videos: the glove's colour model when it was
+    rendered with a glove (``settings.glove`` in its manifest), else skin."""
+    from gest_drake.core.perception import PerceptionConfig
+    from gest_drake.demonstrator.dataset import read_manifest
+
+    glove = bool(read_manifest(Path(dataset)).get("settings", {}).get("glove", False))
+    return PerceptionConfig(colour="glove" if glove else "skin")
+
+
 def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: Preset | str = DEFAULT,
                 jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None,
-                force: bool = False):
+                force: bool = False, perception=None):
     """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
 
     Args:
@@ -90,6 +100,9 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         observations: the training takes' observations, when the caller has them already.
         force: replace a model folder at ``out_dir`` (its knowledge database included); a folder
             holding anything else is refused whatever ``force`` (gest_drake.store.prepare_output_folder).
+        perception: gest_drake.core.perception.PerceptionConfig (default: the defaults, with the glove's
+            colour model when the dataset was rendered with a glove); its tracker seed is replaced by
+            ``seed``. Recorded in the model (``info["perception"]``).
 
     Returns:
         (model, observations of the training takes).
@@ -103,13 +116,14 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
 
         prepare_output_folder(out_dir, "model", force)
     takes = dataset_takes(dataset, "train")
+    perception = (perception or dataset_perception(dataset)).with_seed(seed)
     started = time.perf_counter()
     if observations is None:
-        observations = observe_videos(takes.video_paths(), seed=seed, jobs=jobs, progress=progress,
-                                      desc="observing training takes")
+        observations = observe_videos(takes.video_paths(), jobs=jobs, progress=progress,
+                                      desc="observing training takes", perception=perception)
     observed_s = time.perf_counter() - started
     info = dict(dataset=str(Path(dataset).resolve()), train_takes=takes.ids, seed=int(seed),
-                observe_s=round(observed_s, 2))
+                observe_s=round(observed_s, 2), perception=perception.to_json())
     started = time.perf_counter()
     joint_angles = takes.joint_angles()
     check_take_lengths(takes, observations, joint_angles)

@@ -213,3 +213,15 @@ def test_help_shows_no_meaningless_or_duplicate_defaults(capsys, command):
     text = " ".join(capsys.readouterr().out.split())
     assert "(default: None)" not in text and "(default: False)" not in text
     assert not re.search(r"\(default: [^)]*\) \(default:", text), text  # never "(default: X) (default: Y)"
+
+
+def test_a_video_larger_than_4k_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    from gest_drake import video as video_module
+
+    path = tmp_path / "big.avi"
+    write_video(path, np.full((3, 48, 64, 3), (70, 150, 90), np.uint8), 20.0)
+    monkeypatch.setattr(video_module, "MAX_VIDEO_SIZE", (32, 32))
+    assert cli.main(["observe", str(path), "--out", str(tmp_path / "x.npz")]) == 2
+    line = _only_error_line(capsys)
+    assert "big.avi has 64x48 frames; at most 32x32" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.avi"]

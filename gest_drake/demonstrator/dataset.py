@@ -26,9 +26,11 @@ import numpy as np
 
 from gest_drake.core.gestures import GESTURES
 from gest_drake.demonstrator.gestures import RANDOM
-from gest_drake.demonstrator.take import DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_take, take_seed
+from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE
+from gest_drake.demonstrator.take import (DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_negative_take, sample_take,
+                                          take_seed)
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.parallel import map_in_processes
+from gest_drake.parallel import available_memory_bytes, map_in_processes
 from gest_drake.store import (load_npz, prepare_output_folder, read_json_object, remove_stale_temps, save_npz_atomic,
                               write_json_atomic)
 from gest_drake.video import DEFAULT_CODEC, read_video, write_video
@@ -40,20 +42,10 @@ PREVIEW = "preview.png"  # gest_drake.demonstrator.preview: a contact sheet of t
 VIDEO_DIR = "videos"
 TRUTH_DIR = "truth"
 VIDEO_EXTENSION = ".avi"
-PAPER_PER_GESTURE = 35  # seed 000, section 2: 35 videos per gesture ...
-PAPER_TRAIN_PER_GESTURE = 12  # ... of which 12 for training and 23 for validation
-
-# Bounds of the settings (README, "Dataset format"), checked before anything is written. Below 64x48 the
-# receptive-field grid and the tracker have too few pixels; below 10 fps a take is shorter than the
-# motion history's five-frame memory; above them rendering memory and time grow without new insight.
-MAX_TAKES = 1000  # per gesture, and of random motion
-MIN_SIZE = (64, 48)
-MAX_SIZE = (1920, 1080)
-FPS_RANGE = (10.0, 120.0)
-# Bytes held per pixel of a take's frame while it renders and is written: RGB frames, the renderer's
-# RGBA and label images, the hand masks and their compression. Measured: the peak RSS of rendering and
-# writing one 88-frame take at 320x240 grew by 184 MB, 27 bytes per pixel and frame; rounded up.
-RENDER_BYTES_PER_PIXEL = 32
+# The bounds of the settings live in gest_drake.bounds (light enough for the command line to check
+# them while parsing); they are re-exported here.
+from gest_drake.bounds import (FPS_RANGE, MAX_SIZE, MAX_TAKES, MIN_SIZE, PAPER_PER_GESTURE,  # noqa: E402
+                               PAPER_TRAIN_PER_GESTURE, RENDER_BYTES_PER_PIXEL, parse_size)
 
 
 @dataclass(frozen=True)
@@ -69,6 +61,11 @@ class DatasetSettings:
         fps: frame rate.
         glove: the demonstrator wears a blue glove (seed 001) instead of showing bare skin.
         codec: FourCC of the videos.
+        realism: the takes look like webcam footage (gest_drake.demonstrator.webcam).
+        mixed_format: each take draws its size (160x120 to 640x480) and frame rate (15-30 fps) in
+            place of width, height and fps (with realism only).
+        negatives: takes of motions that are none of the gestures (gest_drake.demonstrator.negatives),
+            gesture "none" (label 0), the kinds in turn; the same share of them as of the gestures trains.
     """
 
     per_gesture: int = PAPER_PER_GESTURE
@@ -80,10 +77,23 @@ class DatasetSettings:
     fps: float = DEFAULT_FPS
     glove: bool = False
     codec: str = DEFAULT_CODEC
+    realism: bool = False
+    mixed_format: bool = False
+    negatives: int = 0
 
     def to_json(self) -> dict:
-        """The settings as the manifest stores them."""
-        return asdict(self)
+        """The settings as the manifest stores them (the options added since version 1 only when set,
+        so a default dataset's manifest is what it always was)."""
+        data = asdict(self)
+        for key in ("realism", "mixed_format", "negatives"):
+            if not data[key]:
+                del data[key]
+        return data
+
+    @property
+    def negatives_train(self) -> int:
+        """How many of the negatives (the first ones) are for training."""
+        return self.negatives * self.train_per_gesture // self.per_gesture
 
 
 @dataclass(frozen=True)
@@ -105,32 +115,6 @@ class DatasetSummary:
     out_dir: Path
 
 
-def parse_size(size) -> tuple[int, int]:
-    """Reads a video size given as ``"WIDTHxHEIGHT"`` or as a (width, height) pair of ints, within
-    :data:`MIN_SIZE` and :data:`MAX_SIZE`.
-
-    Raises:
-        InvalidArgument: for anything else (``"0x0"``, ``"abc"``, ``(160,)``, ``"8x8"``, ...).
-    """
-    allowed = f"from {MIN_SIZE[0]}x{MIN_SIZE[1]} to {MAX_SIZE[0]}x{MAX_SIZE[1]}"
-    problem = f"must be WIDTHxHEIGHT in pixels, {allowed}, such as 160x120, not {size!r}"
-    if isinstance(size, str):
-        parts = size.lower().split("x")
-        if len(parts) != 2 or not all(part.strip().isdigit() for part in parts):
-            raise InvalidArgument("size", problem)
-        width, height = (int(part) for part in parts)
-    else:
-        try:
-            width, height = size
-        except (TypeError, ValueError):
-            raise InvalidArgument("size", problem) from None
-        if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (width, height)):
-            raise InvalidArgument("size", problem)
-    if not (MIN_SIZE[0] <= width <= MAX_SIZE[0] and MIN_SIZE[1] <= height <= MAX_SIZE[1]):
-        raise InvalidArgument("size", f"{width}x{height} is outside the sizes allowed, {allowed}")
-    return int(width), int(height)
-
-
 def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InvalidArgument(name, f"must be a whole number, not {value!r}")
@@ -139,18 +123,6 @@ def _check_count(name: str, value, minimum: int, maximum: int | None = None) -> 
     if maximum is not None and value > maximum:
         raise InvalidArgument(name, f"must be at most {maximum}, not {value}")
     return int(value)
-
-
-def available_memory_bytes() -> int | None:
-    """Memory available to new work (Linux: /proc/meminfo MemAvailable), or None where unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as info:
-            for line in info:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
 
 
 def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
@@ -164,21 +136,23 @@ def check_render_memory(takes: list[TakeSpec], jobs: int) -> int:
     """
     if not takes:
         return 0
-    longest = sorted((spec.num_frames for spec in takes), reverse=True)[:jobs]
-    spec = takes[0]
-    needed = sum(longest) * spec.width * spec.height * RENDER_BYTES_PER_PIXEL
+    # Takes may differ in size and rate (mixed_format): the jobs largest ones at once, pixels x frames.
+    largest = sorted(takes, key=lambda spec: spec.num_frames * spec.width * spec.height, reverse=True)[:jobs]
+    needed = sum(spec.num_frames * spec.width * spec.height for spec in largest) * RENDER_BYTES_PER_PIXEL
     available = available_memory_bytes()
     if available is not None and needed > 0.8 * available:
+        spec = largest[0]
         raise InvalidArgument("size", f"{spec.width}x{spec.height} at {spec.fps:g} fps needs about "
-                                      f"{needed / 2**30:.1f} GiB to render {len(longest)} take(s) at once "
-                                      f"(--jobs {jobs}; the longest has {longest[0]} frames), and "
+                                      f"{needed / 2**30:.1f} GiB to render {len(largest)} take(s) at once "
+                                      f"(--jobs {jobs}; the largest has {spec.num_frames} frames), and "
                                       f"{available / 2**30:.1f} GiB are available: lower --size, --fps or --jobs")
     return needed
 
 
 def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
                   random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
-                  glove: bool = False, codec: str = DEFAULT_CODEC) -> DatasetSettings:
+                  glove: bool = False, codec: str = DEFAULT_CODEC, realism: bool = False,
+                  mixed_format: bool = False, negatives: int = 0) -> DatasetSettings:
     """Validates the arguments of :func:`plan_dataset` / :func:`write_dataset`.
 
     Raises:
@@ -201,28 +175,40 @@ def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int =
                                      f"not {fps:g}")
     if not (isinstance(codec, str) and len(codec) == 4):
         raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
-    return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec)
+    negatives = _check_count("negatives", negatives, 0, MAX_TAKES)
+    if mixed_format and not realism:
+        raise InvalidArgument("mixed_format", "needs realism (the webcam look): use both")
+    return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec,
+                           bool(realism), bool(mixed_format), negatives)
 
 
 def plan_takes(settings: DatasetSettings) -> list[TakeSpec]:
-    """The takes of a dataset with ``settings``, in manifest order (each gesture in id order, then random)."""
+    """The takes of a dataset with ``settings``, in manifest order (each gesture in id order, random,
+    negatives)."""
     takes = []
+    look = dict(realism=settings.realism, mixed_format=settings.mixed_format)
     for gesture in GESTURES.ids:
         for index in range(settings.per_gesture):
             split = "train" if index < settings.train_per_gesture else "validation"
             takes.append(sample_take(f"g{gesture}_{index:03d}", gesture, split,
                                      take_seed(settings.seed, gesture, index), settings.width,
-                                     settings.height, settings.fps, settings.glove))
+                                     settings.height, settings.fps, settings.glove, **look))
     for index in range(settings.random):
         takes.append(sample_take(f"random_{index:03d}", RANDOM, "validation",
                                  take_seed(settings.seed, RANDOM, index), settings.width, settings.height,
-                                 settings.fps, settings.glove))
+                                 settings.fps, settings.glove, **look))
+    for index in range(settings.negatives):
+        split = "train" if index < settings.negatives_train else "validation"
+        takes.append(sample_negative_take(f"none_{index:03d}", NEGATIVE_KINDS[index % len(NEGATIVE_KINDS)], split,
+                                          take_seed(settings.seed, NONE, index), settings.width, settings.height,
+                                          settings.fps, settings.glove, **look))
     return takes
 
 
 def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = PAPER_TRAIN_PER_GESTURE,
                  random: int = 0, seed: int = 0, size=DEFAULT_SIZE, fps: float = DEFAULT_FPS,
-                 glove: bool = False) -> list[TakeSpec]:
+                 glove: bool = False, realism: bool = False, mixed_format: bool = False,
+                 negatives: int = 0) -> list[TakeSpec]:
     """The takes of a dataset, without rendering anything.
 
     Take ``i`` of gesture ``g`` is named ``g{g}_{i:03d}``, is for training when ``i <
@@ -237,6 +223,9 @@ def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = 
         size: (width, height) in pixels, or "WIDTHxHEIGHT".
         fps: frame rate.
         glove: blue glove instead of bare skin.
+        realism: takes that look like webcam footage (gest_drake.demonstrator.webcam).
+        mixed_format: with realism, each take draws its size and frame rate.
+        negatives: takes of motions that are none of the gestures, named ``none_{i:03d}``.
 
     Returns:
         One :class:`TakeSpec` per take.
@@ -244,7 +233,8 @@ def plan_dataset(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int = 
     Raises:
         InvalidArgument: for a bad argument.
     """
-    return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove))
+    return plan_takes(make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove,
+                                    realism=realism, mixed_format=mixed_format, negatives=negatives))
 
 
 def _video_name(take_id: str) -> str:
@@ -351,7 +341,8 @@ def _render_all(todo: list[TakeSpec], out_dir: Path, codec: str, jobs: int, prog
 def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTURE,
                   train_per_gesture: int = PAPER_TRAIN_PER_GESTURE, random: int = 0, seed: int = 0,
                   size=DEFAULT_SIZE, fps: float = DEFAULT_FPS, jobs: int = 1, glove: bool = False,
-                  progress: bool = True, codec: str = DEFAULT_CODEC) -> DatasetSummary:
+                  progress: bool = True, codec: str = DEFAULT_CODEC, realism: bool = False,
+                  mixed_format: bool = False, negatives: int = 0) -> DatasetSummary:
     """Renders a dataset of simulated demonstrations into ``out_dir``, or completes an interrupted one.
 
     All arguments are checked before anything is written. Takes that are complete already are
@@ -359,7 +350,8 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
 
     Args:
         out_dir: the dataset folder; created if missing.
-        per_gesture, train_per_gesture, random, seed, size, fps, glove: see :func:`plan_dataset`.
+        per_gesture, train_per_gesture, random, seed, size, fps, glove, realism, mixed_format, negatives:
+            see :func:`plan_dataset`.
         jobs: worker processes rendering takes in parallel (the result does not depend on it).
         progress: show a progress bar on stderr.
         codec: FourCC of the videos.
@@ -372,7 +364,8 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
         GestDrakeError: if ``out_dir`` holds a dataset with other settings.
     """
     started = time.perf_counter()
-    settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec)
+    settings = make_settings(per_gesture, train_per_gesture, random, seed, size, fps, glove, codec, realism,
+                             mixed_format, negatives)
     jobs = _check_count("jobs", jobs, 1)
     takes = plan_takes(settings)
     check_render_memory(takes, jobs)
@@ -409,7 +402,8 @@ def _preview_takes(dataset_dir: Path):
         if gesture in seen or not is_take_complete(dataset_dir, entry["id"]):
             continue
         seen.add(gesture)
-        name = GESTURES[gesture].name if gesture in GESTURES else "random motion"
+        name = (GESTURES[gesture].name if gesture in GESTURES
+                else "none of the gestures" if gesture == NONE else "random motion")
         yield (f"{entry['id']}: {name}", *load_take(dataset_dir, entry["id"]))
 
 

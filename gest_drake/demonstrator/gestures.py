@@ -82,11 +82,14 @@ class Motion:
             limits) of a performance ``motion`` (MotionParams) at times ``t`` (T x 1, seconds).
         amplitude_range: a performance's amplitude is drawn uniformly from this range.
         pose_offset_scale: scale of the random offset (normal, 0.06 rad per joint) of the centre pose.
+        webcam_amplitude_range: the amplitude range of a realistic (webcam-like) take, or None for
+            gest_drake.demonstrator.webcam's default.
     """
 
     trajectory: Callable[[MotionParams, np.ndarray], np.ndarray]
     amplitude_range: tuple[float, float] = (0.75, 1.25)
     pose_offset_scale: float = 1.0
+    webcam_amplitude_range: tuple[float, float] | None = None
 
 
 def periodic_motion(pose, amplitude, phase=(0.0,) * 6, **variation) -> Motion:
@@ -132,7 +135,8 @@ MOTIONS: dict[str, Motion] = {
                                   amplitude=[0.28, 0.28, 0.0, 0.0, 0.0, 0.0],
                                   phase=[0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0]),
     # the reach must stay on the camera ray: a smaller offset, nearly full reach
-    "reach_along_ray": Motion(_reach_along_ray, amplitude_range=(0.8, 1.0), pose_offset_scale=0.5),
+    "reach_along_ray": Motion(_reach_along_ray, amplitude_range=(0.8, 1.0), pose_offset_scale=0.5,
+                              webcam_amplitude_range=(0.6, 1.0)),
 }
 
 
@@ -174,6 +178,10 @@ def sample_motion(gesture, rng: np.random.Generator) -> MotionParams:
 
 def joint_trajectory(gesture, motion: MotionParams, times: np.ndarray) -> np.ndarray:
     """Joint angles (len(times) x 6, radians) of ``gesture`` performed as ``motion`` at ``times`` (s)."""
+    if gesture == "none":  # a motion that is none of the gestures (gest_drake.demonstrator.negatives)
+        from gest_drake.demonstrator.negatives import negative_trajectory
+
+        return negative_trajectory(motion, times)
     t = np.asarray(times, dtype=float)[:, None]
     if gesture == RANDOM:
         terms = motion.random_terms
