@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gest_drake.demonstrator.gestures import LOWER, UPPER, MotionParams
+from gest_drake.demonstrator.motion import LOWER, UPPER, MotionParams
 
 NONE = "none"
 NEGATIVE_KINDS = ("circle_cw", "sweep", "idle", "face_touch", "arms_cross")
