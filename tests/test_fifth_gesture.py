@@ -53,7 +53,7 @@ def five_gesture_run(fifth_gesture, tmp_path_factory):
 
     root = tmp_path_factory.mktemp("fifth")
     # 3 training takes per gesture: 15 takes give a 3 x 3 SOM, room for five gestures' nodes
-    write_dataset(root / "dataset", per_gesture=4, train_per_gesture=3, random=0, size=(64, 48), fps=15.0,
+    write_dataset(root / "dataset", per_gesture=4, train_per_gesture=3, random=0, size=(64, 48), fps=10.0,
                   progress=False)
     model, observations = train_model(root / "dataset", root / "model", preset=DEFAULT, progress=False)
     return root, model, observations
