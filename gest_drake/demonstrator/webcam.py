@@ -136,19 +136,19 @@ def _wood(rng) -> tuple:
 
 def sample_room(rng: np.random.Generator, cluttered: bool) -> tuple[tuple, dict]:
     """A room around the person (who stands at x = 0, y = 0 facing -y): returns (items, its shape)."""
-    wall_y = float(rng.uniform(0.7, 2.2))
+    wall_y = float(rng.uniform(1.2, 2.5))  # the sofa (up to 0.95 m deep) stays behind the person
     half_width = float(rng.uniform(2.4, 3.6))
     height = float(rng.uniform(2.4, 2.9))
     front_y = -6.5
     depth = wall_y - front_y
-    wall = _hsv(rng, (0.0, 360.0), (0.0, 0.25), (0.45, 0.92)) if rng.random() < 0.8 else _fabric(rng)
+    wall = _hsv(rng, (0.0, 360.0), (0.0, 0.1), (0.45, 0.92)) if rng.random() < 0.85 else _fabric(rng)
     side = tuple(float(c) for c in np.clip(np.asarray(wall) * rng.uniform(0.85, 1.1), 0, 1))
-    floor = _wood(rng) if rng.random() < 0.6 else _hsv(rng, (0.0, 360.0), (0.0, 0.3), (0.25, 0.6))
+    floor = _wood(rng) if rng.random() < 0.6 else _hsv(rng, (0.0, 360.0), (0.0, 0.3), (0.35, 0.75))
     items = [
         Item("back_wall", "box", (2 * half_width, 0.06, height), (0.0, wall_y + 0.03, height / 2), 0.0, wall),
         Item("floor", "box", (2 * half_width, depth, 0.04), (0.0, (wall_y + front_y) / 2, -0.02), 0.0, floor),
         Item("ceiling", "box", (2 * half_width, depth, 0.04), (0.0, (wall_y + front_y) / 2, height + 0.02), 0.0,
-             tuple(float(c) for c in np.clip(np.asarray(wall) * 0.3 + 0.68, 0, 1))),
+             tuple(float(c) for c in np.clip(np.asarray(wall) * 0.15 + 0.85, 0, 1))),
         Item("side_wall", "box", (0.06, depth, height), (-half_width - 0.03, (wall_y + front_y) / 2, height / 2),
              0.0, side),
         Item("side_wall", "box", (0.06, depth, height), (half_width + 0.03, (wall_y + front_y) / 2, height / 2),
@@ -214,7 +214,7 @@ def sample_room(rng: np.random.Generator, cluttered: bool) -> tuple[tuple, dict]
                 z = 0.06 + level * tall / shelves
                 filled = 0.0
                 while filled < width - 0.15 and rng.random() < 0.93:
-                    w = float(rng.uniform(0.03, 0.09))
+                    w = float(rng.uniform(0.06, 0.2))  # a few books of one colour: fewer visuals to draw
                     h = float(rng.uniform(0.16, 0.3)) if rng.random() < 0.8 else float(rng.uniform(0.05, 0.12))
                     items.append(Item("book", "box", (w, 0.24, h),
                                       (x - width / 2 + 0.07 + filled + w / 2, y - 0.1, z + h / 2), 0.0,
@@ -345,7 +345,11 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
     _, box = visuals["shirt_torso"]
     box.find("geometry").clear()
     box.find("geometry").append(ET.fromstring(_mesh("cylinder", 0.18 * b, 0.105 * b, 0.58 * b)))
-    recolour(visuals["hair_head"][1], realism.hair_rgb)
+    _, hair = visuals["hair_head"]
+    recolour(hair, realism.hair_rgb)
+    hair.find("pose").text = f"0 {0.025 * b:.6g} {1.675 * b:.6g} 0 0 0"  # on top of the head, not only behind
+    hair.find("geometry").clear()
+    hair.find("geometry").append(ET.fromstring(_mesh("sphere", 0.082 * b, 0.092 * b, 0.085 * b)))
     recolour(visuals["trousers_hips"][1], realism.trousers_rgb)
     for sign in (-1, 1):
         torso.append(_visual(f"trousers_leg_{'left' if sign > 0 else 'right'}", (sign * 0.09 * b, 0, 0.435 * b, 0, 0, 0),
@@ -353,6 +357,16 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
         torso.append(_visual(f"trousers_shoe_{'left' if sign > 0 else 'right'}", (sign * 0.09 * b, -0.05 * b, 0.035 * b,
                                                                                   0, 0, 0),
                              f"<box><size>{0.1 * b:.4f} {0.26 * b:.4f} {0.07 * b:.4f}</size></box>", realism.shoes_rgb))
+    # A face: eyes, brows and a mouth on the front of the face ellipsoid (centre z 1.62, front at y -0.095),
+    # named face_* (the label image's face label), so that a face detector has something to find.
+    eye, brow, lips = (0.08, 0.06, 0.05), tuple(realism.hair_rgb), tuple(float(c) for c in np.asarray(skin_rgb) * [0.8, 0.5, 0.5])
+    for sign in (-1, 1):
+        torso.append(_visual(f"face_eye_{sign}", (sign * 0.03 * b, -0.083 * b, 1.645 * b, 0, 0, 0),
+                             _mesh("sphere", 0.017 * b, 0.01 * b, 0.012 * b), eye))
+        torso.append(_visual(f"face_brow_{sign}", (sign * 0.031 * b, -0.078 * b, 1.668 * b, 0, 0, 0),
+                             f"<box><size>{0.036 * b:.4f} {0.02 * b:.4f} {0.011 * b:.4f}</size></box>", brow))
+    torso.append(_visual("face_mouth", (0, -0.082 * b, 1.572 * b, 0, 0, 0),
+                         f"<box><size>{0.036 * b:.4f} {0.02 * b:.4f} {0.009 * b:.4f}</size></box>", lips))
     # The open hand (palm and fingers): the mesh's origin is the wrist.
     _, hand = visuals["hand"]
     hand.find("pose").text = "0 0 0 0 0 0"
@@ -429,15 +443,17 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     # The webcam's white balance corrects part of the cast at most.
     cast = float(rng.uniform(-0.12, 0.12))
     look = WebcamLook(
-        exposure_ev=float(rng.uniform(-0.3, 0.9)),
+        exposure_ev=float(rng.uniform(0.0, 1.0)),
         white_balance=tuple(float(g) for g in (1.0 + cast, 1.0, 1.0 - cast + rng.uniform(-0.04, 0.04))),
         gamma=float(rng.uniform(0.40, 0.50)),
-        contrast=float(rng.uniform(-0.2, 0.5)),
+        contrast=float(rng.uniform(-0.3, 0.3)),
         saturation=float(rng.uniform(0.65, 1.05)),
-        vignetting=float(rng.uniform(0.0, 0.35)),
+        vignetting=float(rng.uniform(0.0, 0.45)),
+        light_centre=(float(rng.uniform(-0.6, 0.6)), float(rng.uniform(-0.6, 0.3))),
+        black_level=float(rng.uniform(0.0, 22.0)),
         lens_blur_px=float(rng.uniform(0.3, 1.0)),
-        shot_noise=float(rng.uniform(0.05, 0.5)),
-        read_noise=float(rng.uniform(0.8, 3.0)),
+        shot_noise=float(rng.uniform(0.03, 0.3)),
+        read_noise=float(rng.uniform(0.5, 2.0)),
         chroma_noise=float(rng.uniform(0.2, 0.6)),
         gain_jitter=float(rng.uniform(0.0, 0.02)),
         jpeg_quality=int(rng.integers(25, 71)),
