@@ -34,7 +34,7 @@ def test_imitate_json_has_the_documented_fields(small_model, rotating_video, cap
     assert out["mode"] == "visuomotor" and out["frames"] == T
     assert out["observer"] is None  # not asked for
     assert out["gesture"] in (None, 1, 2, 3, 4)
-    assert out["gesture_name"] in ("greeting", "fanning", "rotating", "closer_away", "unidentified")
+    assert out["gesture_name"] in ("greeting", "fanning", "rotating", "closer/away", "unidentified")
     assert isinstance(out["som_node"], int)
     q, px = np.array(out["joint_trajectory"]), np.array(out["end_effector_px"])
     assert q.shape == (T, 6) and px.shape == (T, 2) and np.all(np.isfinite(q)) and np.all(np.isfinite(px))
@@ -45,7 +45,7 @@ def test_imitate_scores_its_imitation_trajectory_by_default(small_model, rotatin
     gesture (computed here again from the end effector's projected path and its depth) and, with
     --observer, the automated observer's verdict."""
     from gest_drake.core.kinematics import forward_kinematics
-    from gest_drake.core.metrics import indicator
+    from gest_drake.core.gestures import indicator
     from gest_drake.imitation import demonstrator_camera
     from gest_drake.robot.kinematics import default_robot_base, load_arm_chain
 
