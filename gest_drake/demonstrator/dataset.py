@@ -176,7 +176,7 @@ def make_settings(per_gesture: int = PAPER_PER_GESTURE, train_per_gesture: int =
         raise InvalidArgument("codec", f"must be a four-character code such as MJPG, not {codec!r}")
     negatives = _check_count("negatives", negatives, 0, MAX_TAKES)
     if mixed_format and not realism:
-        raise InvalidArgument("mixed_format", "needs realism (the webcam look): use both")
+        raise InvalidArgument("mixed_format", "works only with realism (--realism: the webcam look)")
     return DatasetSettings(per_gesture, train_per_gesture, random, seed, width, height, fps, bool(glove), codec,
                            bool(realism), bool(mixed_format), negatives)
 
