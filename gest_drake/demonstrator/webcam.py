@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gest_drake.core.webcam import WebcamLook
-from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER, HAND_ONLY_RENDERER
+from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER
 
 # Webcam formats of --mixed-format takes (width, height) and frame rates.
 MIXED_SIZES = ((160, 120), (320, 180), (320, 240), (640, 360), (640, 480))
@@ -80,9 +80,11 @@ class Realism:
         trousers_rgb, hair_rgb, shoes_rgb: colours.
         room: the room's pieces (walls, floor, ceiling, furniture, windows), :class:`Item` s.
         shutter: exposure time as a share of the frame interval (motion blur).
-        blur_samples: sub-frames rendered over the exposure and averaged (1: no motion blur).
+        blur_samples: the most sub-frames rendered over the exposure and averaged (each frame renders as
+            many as its hand's image travel needs: webcam.blur_sample_counts; 1: no motion blur).
         look: the webcam pipeline's parameters (gest_drake.core.webcam.WebcamLook).
-        shadows: whether the lights cast shadows.
+        shadows: whether the lights cast shadows (never drawn: it doubles the render cost and darkens
+            the room; kept so a caller can ask for it).
     """
 
     sleeves: str
@@ -472,7 +474,8 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
 
 def blur_sample_counts(built, spec) -> np.ndarray:
     """Sub-frames to average per frame (T ints, 1 to ``realism.blur_samples``): enough that the hand's
-    image moves about 2 px or less between two of them over the exposure, 1 when it moves less than 2 px."""
+    image moves about 2 px (2 px x width / 320 above 320 px of width) or less between two of them over
+    the exposure; 1 when it moves less than that."""
     from gest_drake.core.camera import project
     from gest_drake.demonstrator.gestures import joint_trajectory
 
@@ -492,7 +495,10 @@ def blur_sample_counts(built, spec) -> np.ndarray:
         ends.append(project(camera, built.K, spec.width, spec.height))
     travel = np.linalg.norm(ends[1] - ends[0], axis=1)
     travel = np.where(np.isfinite(travel), travel, 0.0)
-    return np.clip(1 + np.floor(travel / 2.0), 1, max(1, int(realism.blur_samples))).astype(int)
+    # Sub-frames 2 px apart up to 320 px of width; wider frames are softer (lens blur grows with the
+    # width), so their sub-frames may be as far apart in the same share of the width.
+    spacing = max(2.0, 2.0 * spec.width / 320.0)
+    return np.clip(1 + np.floor(travel / spacing), 1, max(1, int(realism.blur_samples))).astype(int)
 
 
 def render_realistic_frames(built, spec) -> tuple[np.ndarray, dict]:
