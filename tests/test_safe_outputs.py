@@ -128,7 +128,7 @@ def test_replacing_a_model_needs_force_and_says_the_knowledge_database_goes(tiny
     assert _snapshot(model) == before
     assert cli.main(["train", str(tiny_dataset), "--out", str(model), "--force", "--quiet"]) == 0
     assert not (model / "knowledge.sqlite").exists() and (model / "grnn.npz").read_bytes() != b"old"
-    assert GestureModel.load(model).preset == "default"
+    assert GestureModel.load(model).preset.name == "default"
     assert sorted(path.name for path in tmp_path.iterdir()) == ["model"]  # no temp folder left beside it
 
 
