@@ -280,8 +280,9 @@ def _observe(run: _Run, validation) -> _Takes:
 def _results_header(run: _Run, takes: _Takes, given_preset, model_dir: Path) -> dict:
     run.timings["jobs"] = run.jobs
     other = other_preset(given_preset).name
-    model_names = {given_preset.name: str(model_dir.resolve()), other: f"models/{other} (in the report)"}
-    return dict(dataset=str(run.dataset.resolve()), model=model_names, seed=run.seed,
+    # the other preset's model is trained here and saved in the report: its path is the report's own
+    model_names = {given_preset.name: str(model_dir.resolve()), other: f"models/{other}"}
+    return dict(dataset=str(run.dataset.resolve()), model=model_names, models_in_report=[other], seed=run.seed,
                 ssga_budget_per_configuration=run.ssga_budget or 1000, takes=[e["id"] for e in takes.entries],
                 labels=takes.labels.tolist(), presets={})
 

@@ -17,6 +17,30 @@ from gest_drake.robot.models import JOINT_NAMES
 
 COLUMNS = [(preset.name, mode.name) for preset in PRESETS for mode in MODES]
 PRESET_NAMES = [preset.name for preset in PRESETS]
+# The papers by their authors (the published figures), never "paper", which names a preset here
+PUBLISHED = "published (Nope et al.)"
+PUBLISHED_POLL = "published poll (Nope et al.)"
+
+
+def preset_label(preset: str) -> str:
+    """A preset as tables name it: "default", "paper preset" (not to be read as the published paper)."""
+    return f"{preset} preset" if preset == "paper" else preset
+
+
+def column_label(preset: str, what: str) -> str:
+    """A table column of one preset: "default, visuomotor", "paper preset, demonstrator" (the README's)."""
+    return f"{preset_label(preset)}, {what}"
+
+
+def table1_header() -> list[str]:
+    """Table 1's columns, as in the README."""
+    return ["gesture", PUBLISHED, "demonstrator"] + [column_label(p, m) for p, m in COLUMNS]
+
+
+def table3_header() -> list[str]:
+    """Table 3's columns, as in the README: per preset its demonstrator (the ceiling), then its modes."""
+    return ["gesture", PUBLISHED_POLL] + [column_label(p, what) for p in PRESET_NAMES
+                                          for what in ["demonstrator"] + [mode.name for mode in MODES]]
 
 
 @dataclass(frozen=True)
@@ -96,65 +120,66 @@ def _markdown(results: dict, figures: list[str], timings: dict) -> str:
     presets = results["presets"]
     ceiling = results["demonstrator_ceiling"]
     labels = np.array(results["labels"])
+    in_report = set(results.get("models_in_report", []))
+    models = ", ".join(f"{preset_label(p)} `{f}/`" + (" (trained by this evaluation on the same training takes; "
+                                                      "in this report folder)" if p in in_report else "")
+                       for p, f in results["model"].items())
     out = ["# gest-drake evaluation", "",
            f"Dataset `{results['dataset']}`: {int((labels > 0).sum())} validation takes of the {len(GESTURES)} "
-           f"gestures and {int((labels == 0).sum())} of random motion. Models: "
-           + ", ".join(f"{p} `{f}`" for p, f in results["model"].items())
-           + f". SSGA-2: {results['ssga_budget_per_configuration']} T evaluations (the paper: 1000 T). "
-           f"Seed {results['seed']}. Every number here is in results.json.", ""]
+           f"gestures and {int((labels == 0).sum())} of random motion. Models: {models}. "
+           f"SSGA-2: {results['ssga_budget_per_configuration']} T evaluations per configuration (Kubota et al.: "
+           f"1000 T). Random seed (--seed) {results['seed']}. Every number here is in results.json.", ""]
     shapes = "; ".join(f"{g.name}: {g.shape}" for g in GESTURES if g.shape)
-    out += ["## Table 1: imitation indicators (seed 000, Table 1)", "",
+    out += ["## Table 1: imitation indicators (Nope et al., Table 1)", "",
             "100 x R^2 of the gesture's shape fitted to the end effector's path as the take's camera sees it "
             f"({shapes}; gest_drake.core.metrics). The demonstrator column "
             "scores the person's own hand (the ceiling).", ""]
-    header = ["gesture", "paper", "demonstrator"] + [f"{p} {m}" for p, m in COLUMNS]
     rows = []
     for key, name in [(g.slug, g.name) for g in GESTURES] + [("mean", "mean")]:
         row = [name, _f(paper["table1"].get(key, paper["mean"] if key == "mean" else None)), _f(ceiling[key])]
         row += [_f(presets[p]["modes"][m]["table1"][key]) for p, m in COLUMNS]
         rows.append(row)
-    out += [_table(header, rows), ""]
+    out += [_table(table1_header(), rows), ""]
     if any("observer_recognition" in presets[p]["modes"][m] for p, m in COLUMNS):
-        out += ["## Table 3: the robot's gesture recognised by the automated observer (seed 000, Table 2's "
-                "diagonal)", "",
+        out += ["## Table 2: observer confusion (Nope et al., Table 2; rows: performed, columns: recognised)", "",
                 "The imitation is rendered by the take's camera in the take's room, run back through the same "
                 "perception (without its face prior: the robot has no face, and the prior took its hand for "
-                "one) and the same preset's classifier trained on human demonstrations (in place of "
-                "the paper's poll of people). Percent of takes recognised as the gesture performed. The "
-                "demonstrator columns are the same classifier on the person's own takes: the observer's "
-                "ceiling.", ""]
-        header = (["gesture", "paper (poll)"] + [f"{p} demonstrator" for p in PRESET_NAMES]
-                  + [f"{p} {m}" for p, m in COLUMNS])
-        rows = [[g.name, _f(paper["recognition"].get(g.slug))]
-                + [_f(presets[p].get("human_recognition", {}).get(g.slug)) for p in PRESET_NAMES]
-                + [_f(presets[p]["modes"][m].get("observer_recognition", {}).get(g.slug)) for p, m in COLUMNS]
-                for g in GESTURES]
-        out += [_table(header, rows), ""]
-        out += ["## Table 2: observer confusion (rows: performed; columns: recognised)", ""]
+                "one) and the same preset's classifier trained on human demonstrations: the automated "
+                "observer, in place of Nope et al.'s poll of people.", ""]
         for p, m in COLUMNS:
             table = presets[p]["modes"][m].get("observer_confusion")
             if table is None:
                 continue
-            out += [f"{p} preset, {m} mode:", "", _confusion_md(np.array(table)), ""]
+            out += [f"{column_label(p, m)}:", "", _confusion_md(np.array(table)), ""]
+        out += ["## Table 3: the robot's gesture recognised by the automated observer (Nope et al., Table 3: "
+                "Table 2's diagonal)", "",
+                "Percent of takes recognised as the gesture performed. The demonstrator columns are the same "
+                "classifier on the person's own takes: the observer's ceiling.", ""]
+        rows = [[g.name, _f(paper["recognition"].get(g.slug))]
+                + [_f(presets[p].get("human_recognition", {}).get(g.slug) if what == "demonstrator" else
+                      presets[p]["modes"][what].get("observer_recognition", {}).get(g.slug))
+                   for p in PRESET_NAMES for what in ["demonstrator"] + [mode.name for mode in MODES]]
+                for g in GESTURES]
+        out += [_table(table3_header(), rows), ""]
     out += ["## Recognition of the human demonstrations (SNN + SOM)", ""]
     rows = []
     for p in PRESET_NAMES:
         section = presets[p]
-        rows.append([p, _f(100 * section["human_accuracy"]),
+        rows.append([preset_label(p), _f(100 * section["human_accuracy"]),
                      "n/a" if section["random_unidentified"] is None else
                      f"{_f(100 * section['random_unidentified'])} (of {section['random_takes']})"])
     out += [_table(["preset", "gestures recognised (%)", "random motion unidentified (%)"], rows), ""]
     for p in PRESET_NAMES:
-        out += [f"{p} preset, validation demonstrations:", "", _confusion_md(np.array(presets[p]["human_confusion"])), ""]
+        out += [f"{preset_label(p)}, validation demonstrations:", "", _confusion_md(np.array(presets[p]["human_confusion"])), ""]
     out += ["## GRNN visuo-motor map: joint-angle RMSE on the validation takes (degrees)", ""]
     out += [_table(["preset"] + list(JOINT_NAMES),
-                   [[p] + [_f(v) for v in presets[p]["grnn_rmse_deg"]] for p in PRESET_NAMES]), ""]
+                   [[preset_label(p)] + [_f(v) for v in presets[p]["grnn_rmse_deg"]] for p in PRESET_NAMES]), ""]
     out += ["## SSGA-2 (trajectory mode)", ""]
     rows = []
     for p in PRESET_NAMES:
         s = presets[p]["ssga2"]
         speed = s["speedup"]
-        rows.append([p, _f(timings.get(f"ssga2_{p}_s_per_take"), 2), _f(s["f_p_cm_mean"], 2),
+        rows.append([preset_label(p), _f(timings.get(f"ssga2_{p}_s_per_take"), 2), _f(s["f_p_cm_mean"], 2),
                      _f(100 * s["seeded_share"]),
                      f"{speed['reached_first_final']}/{speed['trials']}",
                      _f(speed["median_fraction_of_budget"], 3), _f(None if speed["share_within_a_third"] is None
@@ -178,7 +203,8 @@ def _real_markdown(real: dict) -> list[str]:
                                                                  real["found"]))]
     out += ["Recognised gesture per preset, and the indicator of the labelled gesture on the robot's "
             "imitation (nominal camera), per preset and mode.", ""]
-    out += [_table(["clip", "motion", "label", "hand found (%)"] + PRESET_NAMES + [f"{p} {m}" for p, m in COLUMNS],
+    out += [_table(["clip", "motion", "label", "hand found (%)"] + [preset_label(p) for p in PRESET_NAMES]
+                   + [column_label(p, m) for p, m in COLUMNS],
                    rows), ""]
     out += ["Share classified as labelled: " + ", ".join(
         f"{p} {_f(100 * real['presets'][p]['correct'])} %" for p in PRESET_NAMES), ""]
@@ -197,7 +223,9 @@ def _confusion_md(table: np.ndarray) -> str:
 def _plot_paths(folder: Path, results: dict, figure_data: GestureFigure) -> str:
     plt = _pyplot()
     gesture = GESTURES[figure_data.gesture]
-    figure, axes = plt.subplots(1, len(figure_data.panels), figsize=(13, 4.2), squeeze=False)
+    # sizes over time (closer/away) are compared panel to panel: one y scale for all of them
+    sizes_only = all(panel.plot == PLOT_SIZE and panel.fitted for panel in figure_data.panels)
+    figure, axes = plt.subplots(1, len(figure_data.panels), figsize=(13, 4.2), squeeze=False, sharey=sizes_only)
     for ax, panel in zip(axes[0], figure_data.panels):
         points = panel.points
         if not panel.fitted:  # a degenerate path: drawn without a fit
@@ -236,7 +264,7 @@ def _plot_confusions(folder: Path, results: dict) -> str:
                         color="white" if share[i, j] > 0.5 else "black")
         ax.set_xticks(range(n + 1), [name[:8] for name in GESTURES.names()] + ["unident."], fontsize=7, rotation=30)
         ax.set_yticks(range(n), GESTURES.names(), fontsize=7)
-        ax.set_title(f"{p}, {m}", fontsize=9)
+        ax.set_title(column_label(p, m), fontsize=9)
     figure.suptitle("Automated observer: gesture performed (rows) vs recognised in the robot's imitation (%)")
     figure.tight_layout()
     figure.savefig(folder / "confusion.png", dpi=90)
@@ -258,7 +286,7 @@ def _plot_fig8(folder: Path, results: dict) -> str:
         ax.set_ylabel("best fitness f_p + mu f_d")
         ax.set_title(f"SOM node {node['node']} ({GESTURES.name(node['gesture'])})", fontsize=9)
         ax.legend(fontsize=6)
-    figure.suptitle("SSGA-2 fitness trial after trial, seeded from the knowledge database (seed 001, Fig. 8)")
+    figure.suptitle("SSGA-2 fitness trial after trial, seeded from the knowledge database (Kubota et al., Fig. 8)")
     figure.tight_layout()
     figure.savefig(folder / "ssga2_fig8.png", dpi=90)
     plt.close(figure)

@@ -30,7 +30,7 @@ def test_report_has_the_tables_the_plots_and_every_number(reports):
     folder = reports / "jobs1"
     results = json.loads((folder / "results.json").read_text())
     text = (folder / "report.md").read_text()
-    for heading in ("Table 1", "Table 2", "Table 3", "default demonstrator", "GRNN", "SSGA-2", "human demonstrations"):
+    for heading in ("Table 1", "Table 2", "Table 3", "default, demonstrator", "GRNN", "SSGA-2", "human demonstrations"):
         assert heading in text
     for name in ("paths_greeting.png", "paths_fanning.png", "paths_rotating.png", "paths_closer_away.png",
                  "confusion.png", "ssga2_fig8.png", "neurons.png"):
@@ -51,6 +51,32 @@ def test_report_has_the_tables_the_plots_and_every_number(reports):
     assert results["paper"]["table1"]["rotating"] == 71.8 and results["paper"]["mean"] == 78.6
     ceiling = results["demonstrator_ceiling"]
     assert ceiling["rotating"] > 90  # the demonstrator's own circle is an ellipse
+
+
+def _table_header_after(text: str, caption: str) -> list[str]:
+    """The header row of the first markdown table after the first line starting with ``caption``."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(caption))
+    header = next(line for line in lines[start:] if line.startswith("| "))
+    return [cell.strip() for cell in header.strip("|").split("|")]
+
+
+def test_report_reads_like_the_readme(reports):
+    """Tables 1, 2, 3 in that order with the README's columns; the papers named by their authors, the
+    paper preset never a bare "paper"; the model trained here named by its path in the report."""
+    from pathlib import Path
+
+    text = (reports / "jobs1" / "report.md").read_text()
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    assert text.index("## Table 1") < text.index("## Table 2") < text.index("## Table 3")
+    assert _table_header_after(text, "## Table 1") == _table_header_after(readme, "Table 1 (Nope et al.")
+    assert _table_header_after(text, "## Table 3") == _table_header_after(readme, "Table 3 (Nope et al.")
+    assert "seed 000" not in text and "seed 001" not in text and "Kubota et al." in text
+    assert "(in the report)" not in text and "paper preset `models/paper/` (trained by this evaluation" in text
+    results = json.loads((reports / "jobs1" / "results.json").read_text())
+    assert results["model"]["paper"] == "models/paper" and (reports / "jobs1" / "models" / "paper").is_dir()
+    header = _table_header_after(text, "## Table 1")
+    assert "published (Nope et al.)" in header and not any(cell.startswith("paper,") for cell in header)
 
 
 def test_evaluation_imitates_like_the_diagram(small_dataset, small_model):

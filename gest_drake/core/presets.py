@@ -68,10 +68,10 @@ DEFAULT = Preset("default", "the papers' features plus motion, position, size, p
 PAPER = Preset("paper", "Eq. 4 histogram, GRNN sigma 1 and the SOM on the SNN pulse sums, as in the papers",
                paper_features=True, grnn_sigma=1.0,  # seed 000 sec. 2.2.3: "a smoothing factor of 1"
                gesture_grnns=False, visuomotor_smoothing=1.0)  # the raw per-frame output (seed 000)
-VISUOMOTOR = Mode("visuomotor", "the arm takes the GRNN's joint angles frame by frame (seed 000)",
+VISUOMOTOR = Mode("visuomotor", "the arm takes the GRNN's joint angles frame by frame (Nope et al.)",
                   plans_trajectory=False)
 TRAJECTORY = Mode("trajectory", "SSGA-2 plans the trajectory of the retargeted hand path, seeded from the "
-                  "knowledge database (seed 001)", plans_trajectory=True)
+                  "knowledge database (Kubota et al.)", plans_trajectory=True)
 
 # In the order every table, report and help text shows them.
 PRESETS: tuple[Preset, ...] = (DEFAULT, PAPER)
