@@ -104,3 +104,41 @@ def test_bad_sources_are_one_line_errors(tmp_path):
         VideoFile(tmp_path / "grey.avi")
     with pytest.raises(GestDrakeError, match="frame rate"):
         FrameArray(colour_frames(), 0.0)
+
+
+class Generated:
+    """The README's example of a frame source of one's own (frames computed when asked for)."""
+
+    intrinsics = camera_pose = None
+
+    def __init__(self, make_frame, count, width, height, fps=30.0):
+        self.make_frame, self.num_frames, self.fps, self.name = make_frame, count, float(fps), "generated"
+        self.width, self.height, self.size = width, height, (width, height)
+
+    def frame(self, k):
+        return self.make_frame(k)
+
+    def reopened(self):
+        return self
+
+    def add_to(self, builder):
+        from gest_drake.systems.video_source import VideoSource
+
+        return builder.AddNamedSystem("video_source", VideoSource(self, self.fps, self.name)).GetOutputPort("image")
+
+
+def test_a_source_of_ones_own_plugs_in_as_the_readme_says():
+    from gest_drake.observe import observe
+
+    frames = colour_frames(count=12)
+    asked = []
+
+    def make_frame(k):
+        asked.append(k)
+        return frames[k]
+
+    generated = observe(Generated(make_frame, 12, 32, 24, fps=10.0))
+    recorded = observe(FrameArray(frames, 10.0))
+    assert isinstance(Generated(make_frame, 12, 32, 24), FrameSource) and sorted(set(asked)) == list(range(12))
+    for key in recorded:
+        np.testing.assert_array_equal(generated[key], recorded[key])

@@ -3,7 +3,8 @@
 Timing (gest_drake.systems.timing): frame k is on the ``image`` input from t_k = k / fps.
 
 - :class:`HandSegmenter` takes it at t_k + 0.1 / fps (a periodic unrestricted update) and keeps, in its
-  context, the SSGA-1 tracker state, the observation and the last two grey frames.
+  context, its tracker's state (gest_drake.core.tracking: SSGA-1 by default), the observation and the
+  last two grey frames.
 - :class:`AffineFlow` and :class:`TunedNeurons` are stateless: their outputs are functions of the
   segmenter's state, so they too reflect frame k (the flow from frame k-1 to frame k) from t_k + 0.1 / fps.
 - :class:`MotionHistoryImage` takes the MST responses at t_k + 0.2 / fps.
