@@ -7,6 +7,7 @@ import os
 import tempfile
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -195,6 +196,78 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
     return rows
 
 
+BENCH_REAL_CLIP = "2m_Clear/clip_3.avi"  # counterclockwise circle: the hand moves on every frame
+
+
+def _content_box(frames: np.ndarray, dark: int = 24) -> tuple[int, int, int, int]:
+    """Rows and columns (top, bottom, left, right; end exclusive) of the picture inside black bars: the
+    rows and columns whose brightest pixel over the clip exceeds ``dark``."""
+    peak = frames.max(axis=(0, 3))
+    rows, cols = np.flatnonzero(peak.max(axis=1) > dark), np.flatnonzero(peak.max(axis=0) > dark)
+    if not len(rows) or not len(cols):
+        return 0, frames.shape[1], 0, frames.shape[2]
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+
+
+def upscaled_clip(frames: np.ndarray, width: int, height: int) -> np.ndarray:
+    """``frames`` (T x H x W x 3) as a ``width`` x ``height`` video: the picture inside its black bars scaled
+    with OpenCV (bilinear) to fit, keeping its aspect, and centred between new black bars where the aspects
+    differ (a 4:3 picture fills 640x480 and is pillarboxed in 1280x720)."""
+    import cv2
+
+    top, bottom, left, right = _content_box(frames)
+    picture_h, picture_w = bottom - top, right - left
+    scale = min(width / picture_w, height / picture_h)
+    new_w, new_h = min(width, round(picture_w * scale)), min(height, round(picture_h * scale))
+    x0, y0 = (width - new_w) // 2, (height - new_h) // 2
+    out = np.zeros((len(frames), height, width, 3), np.uint8)
+    for k, frame in enumerate(frames):
+        out[k, y0:y0 + new_h, x0:x0 + new_w] = cv2.resize(frame[top:bottom, left:right], (new_w, new_h),
+                                                          interpolation=cv2.INTER_LINEAR)
+    return out
+
+
+def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REAL_CLIP,
+                          data_dir: os.PathLike | str | None = None) -> list[BenchRow]:
+    """Milliseconds per frame of the whole perception diagram (Drake simulator included) and of OpenCV's
+    DIS (medium preset; OpenCV's default threads and one thread) on the same frames, in the same run, and
+    the ratio of the diagram's time to DIS's: one real clip of the shared real clips
+    (gest_drake.realclips.real_data_dir, ``dynamic-gestures/<clip>``, 100 frames at 20 fps) upscaled to each
+    size (:func:`upscaled_clip`). Without the clips each size's row says so (value NaN)."""
+    import cv2
+
+    from gest_drake.core.opencv_threads import single_threaded
+    from gest_drake.core.perception import PerceptionConfig
+    from gest_drake.diagrams import build_perception_diagram, run_perception
+    from gest_drake.realclips import real_data_dir
+    from gest_drake.sources import FrameArray
+    from gest_drake.video import read_video, video_fps
+
+    path = (real_data_dir() if data_dir is None else Path(data_dir)) / "dynamic-gestures" / clip
+    if not path.is_file():
+        return [BenchRow("perception", f"real clip upscaled to {width}x{height}: skipped, no {path} "
+                         "(set GEST_DRAKE_REAL_DATA to the folder holding dynamic-gestures/)", float("nan"), "")
+                for width, height in sizes]
+    original, fps = read_video(path), video_fps(path)
+    rows = []
+    for width, height in sizes:
+        frames = upscaled_clip(original, width, height)
+        grey = np.stack([cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY) for frame in frames])
+        count, size = len(frames), f"{width}x{height} (real clip {clip} upscaled)"
+        built = build_perception_diagram(FrameArray(frames, fps), PerceptionConfig())
+        diagram_ms = 1000 * _best_of(lambda: run_perception(built), 3) / count
+        dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)
+        dis_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count)
+        dis_one_ms = _per_frame_ms(single_threaded(lambda k: dis.calc(grey[k - 1], grey[k], None)), count)
+        rows += [BenchRow("perception", f"whole perception diagram (simulation) {size}", diagram_ms, "ms/frame"),
+                 BenchRow("perception", f"OpenCV DIS flow (medium) {size}", dis_ms, "ms/frame"),
+                 BenchRow("perception", f"OpenCV DIS flow (medium), one thread {size}", dis_one_ms, "ms/frame"),
+                 BenchRow("perception", f"diagram / DIS (medium) {size}", diagram_ms / dis_ms, "x"),
+                 BenchRow("perception", f"diagram / DIS (medium, one thread) {size}", diagram_ms / dis_one_ms, "x")]
+        del frames, grey, built
+    return rows
+
+
 def _smooth_reachable_path(chain, frames: int) -> np.ndarray:
     """A smooth joint trajectory inside the limits (a rotating-like sweep) for planning benchmarks."""
     t = np.arange(frames) / 30.0
@@ -317,7 +390,7 @@ def bench_tracker_real() -> list[BenchRow]:
 # measure one core on purpose (per-frame costs).
 SUITES = {
     "render": lambda jobs=None: bench_render(),
-    "perception": lambda jobs=None: bench_perception(),
+    "perception": lambda jobs=None: bench_perception() + bench_perception_real(),
     "planning": lambda jobs=None: bench_planning(),
     "imitation": lambda jobs=None: bench_imitation(),
     "dataset": lambda jobs=None: bench_dataset(jobs=jobs),
