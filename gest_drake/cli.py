@@ -191,7 +191,8 @@ def _add_bench(subparsers) -> None:
         description="Wall-clock benchmarks (best of three where repeated). Suites: render (ms per frame of "
                     "the simulated camera at 160x120 and 320x240), perception (ms per frame of each "
                     "perception stage and of the whole perception diagram at 160x120 and 320x240, beside "
-                    "OpenCV's DIS and Farneback dense flow on the same frames), planning (SSGA-2 wall time at the "
+                    "OpenCV's DIS and Farneback dense flow on the same frames; the whole diagram and DIS also "
+                    "on a shared real clip upscaled to 640x480 and 1280x720, skipped without the clips), planning (SSGA-2 wall time at the "
                     "paper's settings for T = 30 and 90, batch forward kinematics against the MultibodyPlant's), "
                     "imitation (GRNN prediction per frame, the imitation diagram's real-time factor) and dataset (writing the "
                     "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores); on request, "
@@ -366,6 +367,12 @@ def _add_train(subparsers) -> None:
     _add_seed(parser, "seed of the trackers and the SOM")
     _add_glove(parser, "track a blue glove instead of skin (default: the dataset's own: the glove when it was "
                        "rendered with 'dataset --glove'); the model records it for imitate and evaluate")
+    parser.add_argument("--videos", metavar="LABELS.csv",
+                        help="your own labelled clips, added to the classifier's training (they have no joint "
+                             "angles, so the GRNN learns from the takes only): a CSV with a header row and the "
+                             "columns path (relative to the CSV's folder) and gesture (1-4 or its name; blank, 0 "
+                             "or none: none of the four, a negative that teaches 'unidentified'); other columns "
+                             "are ignored. The model's manifest records each clip's path, SHA-256 and label")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
     parser.set_defaults(run=_run_train, parser=parser)
 
@@ -375,10 +382,13 @@ def _run_train(args: argparse.Namespace) -> int:
 
     model, _ = train_model(args.dataset, args.out, preset=args.preset, jobs=args.jobs, seed=args.seed,
                            progress=not args.quiet, force=args.force,
-                           perception=_perception(args) if args.glove else None)
+                           perception=_perception(args) if args.glove else None, videos=args.videos)
     if not args.quiet:
         info = model.info
-        print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes, {info['frames']} frames, "
+        clips = info.get("videos", {}).get("clips", [])
+        print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes"
+              + (f" + {len(clips)} labelled clips ({sum(1 for c in clips if not c['gesture'])} of none)"
+                 if clips else "") + f", {info['frames']} frames, "
               f"GRNN sigma {info['grnn_sigma']:g}"
               + "".join(f", gesture {g}: {sigma:g}" for g, sigma in info.get("gesture_grnn_sigma", {}).items()))
     return 0

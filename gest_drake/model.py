@@ -177,7 +177,8 @@ class GestureModel:
 
     @classmethod
     def fit(cls, observations: list[dict], joint_angles: list[np.ndarray], labels: list[int], preset: str = "default",
-            seed: int = 0, info: dict | None = None) -> "GestureModel":
+            seed: int = 0, info: dict | None = None, clip_observations: list[dict] = (),
+            clip_labels: list[int] = ()) -> "GestureModel":
         """Trains on takes: per-frame features against the demonstrator's joint angles (GRNN), and per-take
         features against the gesture labels (SNN + SOM).
 
@@ -187,6 +188,10 @@ class GestureModel:
             labels: gesture 1-4 per take.
             preset: "paper" (Eq. 4 histogram, sigma 1, SNN pulse sums only) or "default".
             seed: seed of the SOM.
+            clip_observations, clip_labels: a user's own labelled clips (``train --videos``): their
+                observations and labels (1-4, or 0 for none of the four). They have no joint angles, so
+                they train the SOM classifier only (the GRNN and the SNN's weights come from the takes);
+                a none-clip is a negative (gest_drake.core.som.SOMClassifier: it votes for label 0).
         """
         check_preset(preset)
         if not observations:
@@ -223,10 +228,13 @@ class GestureModel:
         snn = SpikingGrid().fit([(o["centroid"], np.asarray(o["found"], bool)) for o in observations], image_size)
         recogniser = GestureRecogniser(preset, snn, None)  # type: ignore[arg-type]
         model = cls(preset, grnn, recogniser, gesture_grnns=gesture_grnns)
-        F = np.stack([model.take_features(o) for o in observations])
-        side = som_side(len(observations))
+        if len(clip_observations) != len(clip_labels):
+            raise InvalidArgument("clip_labels", "must give one label per clip observation")
+        F = np.stack([model.take_features(o) for o in list(observations) + list(clip_observations)])
+        take_labels = np.concatenate([np.asarray(labels, int), np.asarray(clip_labels, int)])
+        side = som_side(len(F))
         recogniser.som = SOMClassifier(rows=side, cols=side, seed=seed, reject_factor=SOM_REJECT_FACTOR,
-                                       feature_weights=take_feature_weights(preset)).fit(F, np.asarray(labels, int))
+                                       feature_weights=take_feature_weights(preset)).fit(F, take_labels)
         model.info = dict(info or {}, image_size=list(image_size), frames=int(len(X)), takes=len(observations),
                           grnn_sigma=float(sigma), grnn_cv_mse={str(k): float(v) for k, v in scores.items()},
                           gesture_grnn_sigma=gesture_sigmas,

@@ -87,7 +87,8 @@ def dataset_perception(dataset: os.PathLike | str):
 
 def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: str = "default",
                 jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None,
-                force: bool = False, perception=None):
+                force: bool = False, perception=None, videos: os.PathLike | str | None = None,
+                clip_observations: list[dict] | None = None):
     """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
 
     Args:
@@ -103,6 +104,11 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         perception: gest_drake.core.perception.PerceptionConfig (default: the defaults, with the glove's
             colour model when the dataset was rendered with a glove); its tracker seed is replaced by
             ``seed``. Recorded in the model (``info["perception"]``).
+        videos: a labels file of the user's own clips (gest_drake.labelled_clips: columns path, gesture),
+            observed with the same perception and added to the classifier's training (they have no joint
+            angles); recorded in the model (``info["videos"]``: the labels file and each clip's path,
+            SHA-256 and label).
+        clip_observations: the clips' observations, when the caller has them already.
 
     Returns:
         (model, observations of the training takes).
@@ -112,6 +118,11 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
     from gest_drake.observe import observe_videos
 
     check_preset(preset)
+    clips = []
+    if videos is not None:  # checked before any work: a bad labels file leaves nothing behind
+        from gest_drake.labelled_clips import read_labels
+
+        clips = read_labels(videos)
     if out_dir is not None:
         from gest_drake.store import prepare_output_folder
 
@@ -122,13 +133,19 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
     if observations is None:
         observations = observe_videos(takes.video_paths(), jobs=jobs, progress=progress,
                                       desc="observing training takes", perception=perception)
+    if clips and clip_observations is None:
+        clip_observations = observe_videos([clip.file for clip in clips], jobs=jobs, progress=progress,
+                                           desc="observing labelled clips", perception=perception)
     observed_s = time.perf_counter() - started
     info = dict(dataset=str(Path(dataset).resolve()), train_takes=takes.ids, seed=int(seed),
                 observe_s=round(observed_s, 2), perception=perception.to_json())
+    if clips:
+        info["videos"] = dict(labels=str(Path(videos).resolve()), clips=[clip.to_json() for clip in clips])
     started = time.perf_counter()
     joint_angles = takes.joint_angles()
     check_take_lengths(takes, observations, joint_angles)
-    model = GestureModel.fit(observations, joint_angles, takes.labels, preset=preset, seed=seed, info=info)
+    model = GestureModel.fit(observations, joint_angles, takes.labels, preset=preset, seed=seed, info=info,
+                             clip_observations=clip_observations or [], clip_labels=[clip.gesture for clip in clips])
     model.info["fit_s"] = round(time.perf_counter() - started, 2)
     if out_dir is not None:
         model.save(out_dir)

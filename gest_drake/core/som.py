@@ -196,6 +196,10 @@ class SOMClassifier:
       distances to their best-matching units (which are labelled nodes by definition). One global threshold,
       not one per label, because a few takes per gesture give unstable per-label quantiles.
     - :meth:`predict` returns the label of the best-matching unit (labelled or not) unless rejected.
+    - Negatives (ours: label 0, a motion that is none of the gestures, e.g. a user's own clip labelled
+      none) train the map like any sample and vote like any label, so a node won mostly by negatives is
+      labelled 0 and answers "unidentified" for what falls on it (ties: the smallest label, so 0); they
+      take no part in the rejection threshold, which stays the gesture samples' (see :meth:`fit`).
 
     Caveat: when the map has about as many nodes as training samples, the nodes settle on the samples and
     d_train shrinks, so the threshold becomes strict; ``reject_factor`` is the knob.
@@ -250,7 +254,8 @@ class SOMClassifier:
 
         Args:
             X: (n, d) feature vectors (e.g. SNN pulse sums and a motion histogram per take).
-            labels: (n,) integer gesture labels >= 1 (0 is reserved for "unidentified").
+            labels: (n,) integer gesture labels 1-4, or 0 for a negative (none of the gestures: e.g. a
+                user's clip of another motion). At least one sample must be a gesture.
 
         Returns:
             self.
@@ -264,8 +269,11 @@ class SOMClassifier:
             if not np.issubdtype(targets.dtype, np.floating) or not np.all(targets == np.round(targets)):
                 raise InvalidArgument("labels", "must be whole numbers (gesture 1-4)")
         targets = targets.astype(np.int64)
-        if np.any(targets < 1):
-            raise InvalidArgument("labels", f"must be >= 1 ({UNIDENTIFIED} means unidentified), not {targets.min()}")
+        if np.any(targets < UNIDENTIFIED):
+            raise InvalidArgument("labels", f"must be >= {UNIDENTIFIED} (gestures 1-4; {UNIDENTIFIED}: none of them), "
+                                            f"not {targets.min()}")
+        if not np.any(targets > UNIDENTIFIED):
+            raise InvalidArgument("labels", "must hold at least one gesture (1-4), not only negatives (0)")
 
         self.mean_ = features.mean(axis=0)
         std = features.std(axis=0)
@@ -294,7 +302,10 @@ class SOMClassifier:
         labelled = np.flatnonzero(self.node_labelled_)
         nearest_labelled = labelled[np.argmin(cdist(codebook, codebook[labelled]), axis=1)]
         self.node_labels_ = np.where(self.node_labelled_, majority, majority[nearest_labelled])
-        train_distance = distances[np.arange(len(best)), best]
+        # The threshold comes from the gesture samples alone: negatives may lie anywhere (they win nodes of
+        # their own, labelled 0, rather than widening the gestures' acceptance radius).
+        gestures = targets > UNIDENTIFIED
+        train_distance = distances[np.flatnonzero(gestures), best[gestures]]
         self.threshold_ = float(self.reject_factor * np.quantile(train_distance, self.reject_quantile)) \
             if np.isfinite(self.reject_factor) else float("inf")
         return self
