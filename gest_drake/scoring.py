@@ -1,6 +1,6 @@
 """How well an imitation came out, for one imitation (``gest-drake imitate``) and for a whole evaluation.
 
-- The shape indicator of seed 000's Table 1 (gest_drake.core.metrics) on the end effector's path as the
+- The shape indicator of seed 000's Table 1 (the gesture's, gest_drake.core.gestures) on the end effector's path as the
   demonstrator's camera sees it, its size the apparent area of a sphere of END_EFFECTOR_RADIUS_M metres
   about it (the closer/away indicator needs a size; its R^2 does not depend on the radius).
 - The automated observer (in place of seed 000's poll, Tables 2-3): the robot's imitation rendered by the
@@ -44,7 +44,7 @@ def end_effector_view(chain, q: np.ndarray, camera, width: int, height: int) -> 
 def indicator_score(gesture: int, path: np.ndarray, size: np.ndarray, fps: float) -> float:
     """Table 1's indicator of ``gesture`` (100 R^2) for an image path and size at ``fps``; 0 for a path
     the indicator cannot fit (too short, no cycle)."""
-    from gest_drake.core.metrics import indicator
+    from gest_drake.core.gestures import indicator
 
     try:
         return float(indicator(gesture, path, size, np.arange(len(path)) / fps))
