@@ -549,7 +549,13 @@ def _add_evaluate(subparsers) -> None:
     parser.add_argument("--out", required=True, metavar="REPORT_DIR",
                         help="report folder to write: new, empty, or a report to replace with --force")
     parser.add_argument("--force", action="store_true", help="replace the report in REPORT_DIR")
-    parser.add_argument("--real", metavar="DIR", help="also classify the labelled real clips in DIR (labels.csv)")
+    parser.add_argument("--real", metavar="DIR",
+                        help="also classify the labelled real clips in DIR (DIR/labels.csv: columns path, gesture, "
+                             "as for train --videos) with each preset's synthetic-only model and with "
+                             "leave-one-condition-out models (the classifier trained again with the other "
+                             "conditions' clips; a condition is a clip's first folder, a clip without one is its "
+                             "own): 'recognised k of n' for the labelled clips, 'unidentified k of n' for the "
+                             "none-clips, per clip and per gesture")
     _add_jobs(parser, "worker processes (same results)")
     _add_seed(parser, "seed of trackers, SOM and SSGA-2")
     parser.add_argument("--ssga-budget", type=_whole(1, SSGA_BUDGET_MAX), default=None, metavar="N",
@@ -593,6 +599,16 @@ def summary_lines(results: dict, out) -> str:
                 text += f", observer recognises {np.mean(list(recognition.values())):.0f}%"
             parts.append(text)
         lines.append("; ".join(parts))
+    if "real" in results:
+        from gest_drake.labelled_clips import k_of_n
+
+        for preset in PRESETS:
+            real = results["real"]["presets"][preset.name]
+            lines.append(f"{preset.name:7s}: real clips, synthetic-only: recognised "
+                         f"{k_of_n(real['synthetic']['recognised'])}, unidentified "
+                         f"{k_of_n(real['synthetic']['unidentified'])}; leave-one-condition-out: recognised "
+                         f"{k_of_n(real['leave_one_condition_out']['recognised'])}, unidentified "
+                         f"{k_of_n(real['leave_one_condition_out']['unidentified'])}")
     lines.append(f"paper: indicator mean {results['paper']['mean']:.1f}, poll recognition "
                  f"{np.mean(list(results['paper']['recognition'].values())):.1f}%")
     lines.append(f"report: {Path(out) / 'report.md'}")

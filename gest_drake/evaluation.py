@@ -19,7 +19,8 @@ in named stages that :func:`evaluate` calls in turn:
    only skin in view, as one) and the same preset's classifier; Table 2 (confusion with an
    "unidentified" column) and Table 3 (share recognised as the gesture performed; beside it the same
    classifier on the person's own takes, the observer's ceiling).
-5. ``_evaluate_real``: the labelled real clips, classified and imitated.
+5. ``_evaluate_real``: the labelled real clips, classified by the synthetic-only and the
+   leave-one-condition-out models (labelled clips and none-clips counted apart) and imitated.
 6. ``_write_report``: results.json, and the report (gest_drake.report), handed everything it shows.
 
 The numbers come from the same numpy cores the Drake systems wrap, called directly (no simulator) so
@@ -139,6 +140,7 @@ class _Run:
     ssga_budget: int | None
     timings: dict
     perception: object      # gest_drake.core.perception.PerceptionConfig of every observation
+    train_observations: list | None = None  # the training takes' observations (set by _train_other_preset)
 
 
 @dataclass
@@ -169,8 +171,8 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         model_dir: a model folder (``gest-drake train``); the other preset is trained here on the same
             training takes and saved in ``out_dir/models/``.
         out_dir: the report folder: report.md, results.json, PNG plots (replaced as a whole).
-        real: a folder of labelled real clips (``labels.csv``: path, motion, gesture), classified and
-            imitated and reported apart.
+        real: a folder of labelled real clips (``labels.csv``: path, gesture; gest_drake.labelled_clips),
+            classified by the synthetic-only and leave-one-condition-out models, imitated, reported apart.
         jobs: worker processes (the results do not depend on it).
         seed: seed of the trackers, the SOM of the other preset and SSGA-2.
         progress: progress bars on stderr.
@@ -191,6 +193,11 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
     from gest_drake.store import atomic_directory
     from gest_drake.training import dataset_takes
 
+    real_clips = None
+    if real is not None:  # checked before any work
+        from gest_drake.labelled_clips import labels_of_folder, read_labels
+
+        real_clips = read_labels(labels_of_folder(real))
     out_dir = _check_arguments(out_dir, jobs, ssga_budget, force)
     started = time.perf_counter()
     given = GestureModel.load(model_dir)
@@ -214,7 +221,7 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
                 _automated_observer(run, takes, folders, trajectories, results)
             if real is not None:
                 real_started = time.perf_counter()
-                results["real"] = _evaluate_real(Path(real), folders, seed, jobs, progress, ssga_budget, perception)
+                results["real"] = _evaluate_real(run, Path(real), real_clips, folders)
                 run.timings["real_s"] = time.perf_counter() - real_started
             results["paper"] = _paper_figures()
             run.timings["total_s"] = time.perf_counter() - started
@@ -254,6 +261,7 @@ def _train_other_preset(run: _Run, given, model_dir: Path, train_observations: l
                                             perception=run.perception)
     train_model(run.dataset, models_dir / other.name, preset=other.name, seed=run.seed, progress=False,
                 observations=train_observations, perception=run.perception)
+    run.train_observations = train_observations
     run.timings["train_other_preset_s"] = time.perf_counter() - started
     return {given.preset.name: str(model_dir.resolve()), other.name: str((models_dir / other.name).resolve())}
 
@@ -531,55 +539,57 @@ def _fig8_speedup(plans: dict, entries, verdicts) -> dict:
                 share_within_a_third=float(np.mean([r <= 1 / 3 for r in ratios])) if ratios else None)
 
 
-def _evaluate_real(folder: Path, folders: dict, seed: int, jobs: int, progress: bool, budget: int | None,
-                   perception=None) -> dict:
-    """Classifies and imitates (both modes) the labelled real clips."""
-    import csv
-
-    from gest_drake.observe import observe_videos
-
-    labels_file = folder / "labels.csv"
-    if not labels_file.is_file():
-        raise InvalidArgument("real", f"{folder} has no labels.csv (path, motion, gesture)")
-    with open(labels_file, newline="", encoding="utf-8") as handle:
-        rows = list(csv.DictReader(handle))
-    if not rows or not {"path", "gesture"} <= set(rows[0]):
-        raise InvalidArgument("real", f"{labels_file} must have columns path, motion, gesture")
-    paths = [folder / row["path"] for row in rows]
-    missing = [p for p in paths if not p.is_file()]
-    if missing:
-        raise InvalidArgument("real", f"{missing[0]} (listed in {labels_file}) does not exist")
-    observations = observe_videos(paths, seed=seed, jobs=jobs, progress=progress, desc="observing real clips",
-                                  perception=perception)
-    out = dict(clips=[row["path"] for row in rows], motion=[row.get("motion", "") for row in rows],
-               labels=[int(row["gesture"]) if row["gesture"].strip() else 0 for row in rows],
-               found=[float(np.mean(o["found"])) for o in observations], presets={})
+def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
+    """Stage: the labelled real clips (gest_drake.labelled_clips), observed once with the run's perception,
+    classified per preset by (1) the synthetic-only model (the preset's model of this evaluation) and (2)
+    leave-one-condition-out models: for each condition (the clips' first folder; a clip without one is
+    its own), the model's classifier trained again with the other conditions' clips added (as ``train
+    --videos`` does), naming the held-out condition's clips. Labelled clips and none-clips are counted
+    apart (gest_drake.labelled_clips.count_verdicts). The synthetic-only model's imitations of each clip
+    are scored too (no knowledge database: each clip once) by the indicator of its label."""
     from gest_drake.core.ssga import SSGA2Config
     from gest_drake.imitation import nominal_take_spec, plan_trajectory
+    from gest_drake.labelled_clips import count_verdicts, leave_one_condition_out
+    from gest_drake.observe import observe_videos
     from gest_drake.robot.ik import solve_path_ik
+    from gest_drake.training import dataset_takes
 
+    observations = observe_videos([clip.file for clip in clips], jobs=run.jobs, progress=run.progress,
+                                  desc="observing real clips", perception=run.perception)
+    labels = np.array([clip.gesture for clip in clips], int)
+    train_labels = dataset_takes(run.dataset, "train").labels
+    splits = leave_one_condition_out(clips)
+    out = dict(folder=str(folder.resolve()), clips=[clip.path for clip in clips],
+               conditions=[clip.condition for clip in clips], labels=labels.tolist(),
+               found=[float(np.mean(o["found"])) for o in observations], presets={})
     chain = _chain()
-    config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
-    labels = np.array(out["labels"])
+    config = SSGA2Config() if run.ssga_budget is None else SSGA2Config(evaluations_per_configuration=int(run.ssga_budget))
     # The nominal demonstrator camera at each clip's size: the camera assumed for a video without one.
     specs = [nominal_take_spec(*(int(v) for v in o["image_size"]), float(o["fps"])) for o in observations]
     targets = [_retarget(o, spec) for o, spec in zip(observations, specs)]
     iks = [solve_path_ik(t[:, :3]).q for t in targets]
     for preset, model_folder in folders.items():
         model = _model(model_folder)
-        verdicts = [model.classify(o) for o in observations]
-        predicted = [v.gesture for v in verdicts]
-        section = out["presets"][preset] = dict(predicted=predicted,
-                                                correct=float(np.mean(np.array(predicted) == labels)),
-                                                indicator={mode.name: [] for mode in MODES})
-        # Imitated too (no knowledge database: each clip once), scored by the indicator of its label as
-        # the nominal demonstrator camera at the clip's size would see the robot.
+        synthetic = [model.classify(o).gesture for o in observations]
+        som_seed = int(model.info.get("som", {}).get("seed", run.seed))
+        held_out = np.zeros(len(clips), int)
+        for condition, test, train in splits:
+            loco = model.with_clips(run.train_observations, train_labels, [observations[k] for k in train],
+                                    labels[train].tolist(), seed=som_seed)
+            for k in test:
+                held_out[k] = loco.classify(observations[k]).gesture
+        section = out["presets"][preset] = dict(
+            model_clips=len(model.info.get("videos", {}).get("clips", [])),
+            synthetic=dict(predicted=synthetic, **count_verdicts(labels, synthetic)),
+            leave_one_condition_out=dict(predicted=held_out.tolist(), **count_verdicts(labels, held_out)),
+            indicator={mode.name: [] for mode in MODES})
         for k, observation in enumerate(observations):
             spec = specs[k]
             q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
-            plan, _, _ = plan_trajectory(targets[k], q_visuomotor, chain, node=0, gesture=0, seed=seed,
+            plan, _, _ = plan_trajectory(targets[k], q_visuomotor, chain, node=0, gesture=0, seed=run.seed,
                                          config=config, ik=iks[k], camera=_camera(spec))
             for mode, q in ((VISUOMOTOR, q_visuomotor), (TRAJECTORY, plan.best)):
                 path, size = _end_effector_view(spec, q)
-                section["indicator"][mode.name].append(_score(int(labels[k]), path, size, spec.fps) if labels[k] else None)
+                section["indicator"][mode.name].append(_score(int(labels[k]), path, size, spec.fps)
+                                                       if labels[k] else None)
     return out

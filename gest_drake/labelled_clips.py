@@ -21,7 +21,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
-from gest_drake.demonstrator.gestures import GESTURE_NAMES
+from gest_drake.core.gestures import GESTURES, UNIDENTIFIED, none_of_them
 from gest_drake.errors import GestDrakeError
 
 LABELS_FILE = "labels.csv"
@@ -64,24 +64,24 @@ class LabelledClip:
 
 
 def allowed_gestures() -> str:
-    names = ", ".join(f"{g} ({name})" for g, name in GESTURE_NAMES.items())
-    return f"{names}, or blank / 0 / none for none of the four"
+    names = ", ".join(f"{g.id} ({g.name})" for g in GESTURES)
+    return f"{names}, or blank / 0 / none for {none_of_them()}"
 
 
 def parse_gesture(text: str) -> int | None:
     """1-4 for a gesture's number or name, 0 for blank / 0 / none; None for anything else."""
     value = text.strip().lower()
     if value in NONE_SPELLINGS:
-        return 0
-    by_name = {name.lower(): g for g, name in GESTURE_NAMES.items()}
-    spelled = value.replace("/", "_").replace("-", "_").replace(" ", "_")  # closer/away, closer away
-    if spelled in by_name:
-        return by_name[spelled]
+        return UNIDENTIFIED
+    for gesture in GESTURES:  # its name or slug: "closer/away", "closer_away", "closer away"
+        spellings = {gesture.name.lower(), gesture.slug, gesture.slug.replace("_", " "), gesture.slug.replace("_", "-")}
+        if value in spellings:
+            return gesture.id
     try:
         number = float(value)
     except ValueError:
         return None
-    return int(number) if number.is_integer() and int(number) in GESTURE_NAMES else None
+    return int(number) if number.is_integer() and int(number) in GESTURES else None
 
 
 def read_labels(labels: os.PathLike | str, check_videos: bool = True) -> list[LabelledClip]:
@@ -193,3 +193,34 @@ def leave_one_condition_out(clips: list[LabelledClip]) -> list[tuple[str, list[i
     """Per condition: (condition, indices of the clips held out, indices of the clips trained on)."""
     return [(condition, [k for k, c in enumerate(clips) if c.condition == condition],
              [k for k, c in enumerate(clips) if c.condition != condition]) for condition in conditions(clips)]
+
+
+def count_verdicts(labels, predicted) -> dict:
+    """The labelled clips and the none-clips counted apart, never blended.
+
+    Args:
+        labels: (n,) each clip's label (1-4, 0 for none of the four).
+        predicted: (n,) what the classifier named each clip (0: unidentified).
+
+    Returns:
+        ``{"recognised": {"k", "n"}`` (labelled clips named as their gesture), ``"unidentified": {"k",
+        "n"}`` (none-clips named unidentified), ``"per_gesture": {slug: {"k", "n"}}`` (each gesture's
+        clips named as it), ``"verdicts": ["right" | "wrong", ...]`` per clip}.
+    """
+    import numpy as np
+
+    labels, predicted = np.asarray(labels, int), np.asarray(predicted, int)
+    if labels.shape != predicted.shape or labels.ndim != 1:
+        raise GestDrakeError(f"count_verdicts: {labels.shape} labels against {predicted.shape} verdicts")
+    right = labels == predicted
+    gestures, nones = labels != UNIDENTIFIED, labels == UNIDENTIFIED
+    return dict(recognised=dict(k=int(right[gestures].sum()), n=int(gestures.sum())),
+                unidentified=dict(k=int(right[nones].sum()), n=int(nones.sum())),
+                per_gesture={g.slug: dict(k=int(right[labels == g.id].sum()), n=int((labels == g.id).sum()))
+                             for g in GESTURES if (labels == g.id).any()},
+                verdicts=["right" if r else "wrong" for r in right])
+
+
+def k_of_n(count: dict) -> str:
+    """"k of n" of one of :func:`count_verdicts`' counts."""
+    return f"{count['k']} of {count['n']}"

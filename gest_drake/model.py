@@ -231,18 +231,36 @@ class GestureModel:
         snn = SpikingGrid().fit([(o["centroid"], np.asarray(o["found"], bool)) for o in observations], image_size)
         recogniser = GestureRecogniser(preset, snn, None)  # type: ignore[arg-type]
         model = cls(preset, grnn, recogniser, gesture_grnns=gesture_grnns)
-        if len(clip_observations) != len(clip_labels):
-            raise InvalidArgument("clip_labels", "must give one label per clip observation")
-        F = np.stack([model.take_features(o) for o in list(observations) + list(clip_observations)])
-        take_labels = np.concatenate([np.asarray(labels, int), np.asarray(clip_labels, int)])
-        side = som_side(len(F))
-        recogniser.som = SOMClassifier(rows=side, cols=side, seed=seed, reject_factor=SOM_REJECT_FACTOR,
-                                       feature_weights=take_feature_weights(preset)).fit(F, take_labels)
+        recogniser.som = model.fit_classifier(observations, labels, seed, clip_observations, clip_labels)
+        side = recogniser.som.rows
         model.info = dict(info or {}, image_size=list(image_size), frames=int(len(X)), takes=len(observations),
                           grnn_sigma=float(sigma), grnn_cv_mse={str(k): float(v) for k, v in scores.items()},
                           gesture_grnn_sigma=gesture_sigmas,
                           som=dict(rows=side, cols=side, seed=int(seed)))
         return model
+
+    def fit_classifier(self, observations: list[dict], labels: list[int], seed: int = 0,
+                       clip_observations: list[dict] = (), clip_labels: list[int] = ()) -> SOMClassifier:
+        """The SOM classifier fitted on the take features of ``observations`` (gestures ``labels``) and of
+        a user's clips (labels 1-4, 0 for none of the four), with this model's SNN (see :meth:`fit`)."""
+        if len(clip_observations) != len(clip_labels):
+            raise InvalidArgument("clip_labels", "must give one label per clip observation")
+        F = np.stack([self.take_features(o) for o in list(observations) + list(clip_observations)])
+        take_labels = np.concatenate([np.asarray(labels, int), np.asarray(clip_labels, int)])
+        side = som_side(len(F))
+        return SOMClassifier(rows=side, cols=side, seed=seed, reject_factor=SOM_REJECT_FACTOR,
+                             feature_weights=take_feature_weights(self.preset)).fit(F, take_labels)
+
+    def with_clips(self, observations: list[dict], labels: list[int], clip_observations: list[dict],
+                   clip_labels: list[int], seed: int = 0) -> "GestureModel":
+        """A copy whose classifier is trained again with a user's clips added (what ``train --videos``
+        gives, the GRNN and the SNN being independent of the clips): ``observations`` and ``labels`` are
+        the training takes this model was fitted on."""
+        import dataclasses
+
+        som = self.fit_classifier(observations, labels, seed, clip_observations, clip_labels)
+        recogniser = GestureRecogniser(self.recogniser.preset, self.recogniser.snn, som)
+        return dataclasses.replace(self, recogniser=recogniser, folder=None)
 
     # ---------------------------------------------------------------------------------------- files
 

@@ -170,18 +170,33 @@ def _markdown(results: dict, figures: list[str], timings: dict) -> str:
 
 
 def _real_markdown(real: dict) -> list[str]:
-    out = ["## Real clips", "", f"Labelled real recordings (gesture 0 = {none_of_them()}).", ""]
-    rows = [[clip, motion, str(label), _f(100 * found, 0)]
-            + [str(real["presets"][p]["predicted"][i]) for p in PRESET_NAMES]
+    from gest_drake.labelled_clips import k_of_n
+
+    models = (("synthetic", "synthetic-only"), ("leave_one_condition_out", "leave-one-condition-out"))
+    out = ["## Real clips", "", f"Labelled real recordings (label 0 = {none_of_them()}: should come out "
+           "unidentified), classified by each preset's synthetic-only model and by leave-one-condition-out "
+           "models (the classifier trained again with the other conditions' clips added; the condition is a "
+           "clip's first folder). Labelled clips and none-clips are counted apart.", ""]
+    totals = []
+    for p in PRESET_NAMES:
+        for key, name in models:
+            c = real["presets"][p][key]
+            totals.append([p, name, k_of_n(c["recognised"]), k_of_n(c["unidentified"])]
+                          + [f"{slug} {k_of_n(count)}" for slug, count in c["per_gesture"].items()])
+    width = max(len(row) for row in totals)
+    out += [_table(["preset", "model", "recognised (labelled clips)", "unidentified (none-clips)"]
+                   + ["per gesture"] * (width - 4), [row + [""] * (width - len(row)) for row in totals]), ""]
+    rows = [[clip, condition, str(label), _f(100 * found, 0)]
+            + [f"{real['presets'][p][key]['predicted'][i]} ({real['presets'][p][key]['verdicts'][i]})"
+               for p in PRESET_NAMES for key, _ in models]
             + [_f(real["presets"][p]["indicator"][m][i]) for p, m in COLUMNS]
-            for i, (clip, motion, label, found) in enumerate(zip(real["clips"], real["motion"], real["labels"],
-                                                                 real["found"]))]
-    out += ["Recognised gesture per preset, and the indicator of the labelled gesture on the robot's "
-            "imitation (nominal camera), per preset and mode.", ""]
-    out += [_table(["clip", "motion", "label", "hand found (%)"] + PRESET_NAMES + [f"{p} {m}" for p, m in COLUMNS],
-                   rows), ""]
-    out += ["Share classified as labelled: " + ", ".join(
-        f"{p} {_f(100 * real['presets'][p]['correct'])} %" for p in PRESET_NAMES), ""]
+            for i, (clip, condition, label, found) in enumerate(zip(real["clips"], real["conditions"],
+                                                                    real["labels"], real["found"]))]
+    out += ["Per clip: the gesture named (right / wrong) per preset and model, and the indicator of the "
+            "labelled gesture on the synthetic-only model's imitation (nominal camera), per preset and mode.", ""]
+    out += [_table(["clip", "condition", "label", "hand found (%)"]
+                   + [f"{p} {name}" for p in PRESET_NAMES for _, name in models]
+                   + [f"{p} {m}" for p, m in COLUMNS], rows), ""]
     return out
 
 

@@ -186,3 +186,59 @@ def test_train_videos_adds_clips_to_the_classifier_and_records_them(small_datase
                                  for t in takes]
     loaded = GestureModel.load(tmp_path / "model")
     assert [loaded.classify(o).gesture for o in clip_observations] == [0] * len(takes)
+
+
+def test_counts_keep_labelled_clips_and_none_clips_apart():
+    from gest_drake.labelled_clips import count_verdicts, k_of_n
+
+    labels = [2, 2, 3, 3, 0, 0, 0]
+    counts = count_verdicts(labels, [2, 0, 3, 1, 0, 2, 0])  # by hand: 2 of 4 named right, 2 of 3 none unidentified
+    assert (counts["recognised"], counts["unidentified"]) == (dict(k=2, n=4), dict(k=2, n=3))
+    assert counts["per_gesture"] == {"fanning": dict(k=1, n=2), "rotating": dict(k=1, n=2)}
+    assert counts["verdicts"] == ["right", "wrong", "right", "wrong", "right", "wrong", "right"]
+    always_unidentified = count_verdicts(labels, [0] * 7)
+    assert k_of_n(always_unidentified["recognised"]) == "0 of 4"  # a blended share would say 3 of 7
+    assert k_of_n(always_unidentified["unidentified"]) == "3 of 3"
+    assert count_verdicts(labels, labels)["recognised"] == dict(k=4, n=4)
+
+
+def test_evaluate_real_reports_k_of_n_per_model_and_per_clip(small_dataset, small_model, tmp_path):
+    """Rendered validation takes as 'real' clips in two condition folders: each preset's synthetic-only
+    and leave-one-condition-out verdicts are counted apart, the report shows them as tables, and the
+    old blended share is gone."""
+    from gest_drake.demonstrator.dataset import read_manifest
+    real = tmp_path / "real"
+    takes = [t for t in read_manifest(small_dataset)["takes"] if t["split"] == "validation"]
+    rows = ["path,motion,gesture"]
+    for k, take in enumerate(takes):
+        name = f"{'cA' if k % 2 else 'cB'}/{take['id']}.avi"
+        (real / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(small_dataset / take["video"], real / name)
+        rows.append(f"{name},x,{'' if k == 0 else take['gesture']}")  # the first one labelled none
+    (real / "labels.csv").write_text("\n".join(rows) + "\n")
+    # The real-clips stage alone (the synthetic stages are the rest of evaluate), on the given model.
+    from gest_drake.core.perception import PerceptionConfig
+    from gest_drake.evaluation import _evaluate_real, _Run
+    from gest_drake.labelled_clips import read_labels
+    from gest_drake.observe import observe_videos
+    from gest_drake.report import _real_markdown
+    from gest_drake.training import dataset_takes
+
+    perception = PerceptionConfig.of_model(small_model)
+    run = _Run(small_dataset, tmp_path, None, 1, 0, False, 10, {}, perception)
+    run.train_observations = observe_videos(dataset_takes(small_dataset, "train").video_paths(), progress=False,
+                                            perception=perception)
+    section = _evaluate_real(run, real, read_labels(real / "labels.csv"), {"default": str(small_model.folder)})
+    labels = section["labels"]
+    assert section["conditions"] == ["cB", "cA", "cB", "cA"][:len(takes)]
+    for preset in ("default",):
+        for key in ("synthetic", "leave_one_condition_out"):
+            counts = section["presets"][preset][key]
+            predicted = counts["predicted"]
+            assert counts["recognised"] == dict(k=sum(p == g for p, g in zip(predicted, labels) if g),
+                                                n=sum(1 for g in labels if g))
+            assert counts["unidentified"] == dict(k=sum(p == 0 for p, g in zip(predicted, labels) if not g), n=1)
+    section["presets"]["paper"] = section["presets"]["default"]  # the report shows both presets
+    report = "\n".join(_real_markdown(section))
+    assert "recognised (labelled clips)" in report and "leave-one-condition-out" in report
+    assert "Share classified" not in report

@@ -145,7 +145,8 @@ def test_classifier_is_deterministic_with_its_seed(clusters):
     lambda X, y: SOM(3, 3, X.shape[1]).fit(np.where(X > 2, np.nan, X), 10),
     lambda X, y: SOM(3, 3, X.shape[1]).fit(X, 10, initial_weights=np.zeros((3, 3, 1))),
     lambda X, y: SOM(3, 3, X.shape[1]).winners(X),
-    lambda X, y: SOMClassifier(num_iteration=10).fit(X, y - 1),
+    lambda X, y: SOMClassifier(num_iteration=10).fit(X, y - 2),  # -1: no label (0 is a negative)
+    lambda X, y: SOMClassifier(num_iteration=10).fit(X, 0 * y),  # negatives only
     lambda X, y: SOMClassifier(num_iteration=10).fit(X, y[:-1]),
     lambda X, y: SOMClassifier(num_iteration=10).fit(X, y + 0.5),
     lambda X, y: SOMClassifier(reject_quantile=1.5).fit(X, y),
