@@ -12,9 +12,9 @@ from __future__ import annotations
 
 from gest_drake.demonstrator.dataset import (DatasetSummary, load_take, plan_dataset, read_manifest,
                                              write_dataset)
-from gest_drake.demonstrator.take import TakeSpec, sample_take
+from gest_drake.demonstrator.take import TakeSpec, sample_negative_take, sample_take
 
-__all__ = ["TakeSpec", "sample_take", "render_take", "RenderedTake", "plan_dataset", "write_dataset",
+__all__ = ["TakeSpec", "sample_take", "sample_negative_take", "render_take", "RenderedTake", "plan_dataset", "write_dataset",
            "DatasetSummary", "load_take", "read_manifest"]
 
 _FROM_SCENE = ("render_take", "RenderedTake")

@@ -145,7 +145,7 @@ def sample_room(rng: np.random.Generator, cluttered: bool) -> tuple[tuple, dict]
     depth = wall_y - front_y
     wall = _hsv(rng, (0.0, 360.0), (0.0, 0.1), (0.45, 0.92)) if rng.random() < 0.85 else _fabric(rng)
     side = tuple(float(c) for c in np.clip(np.asarray(wall) * rng.uniform(0.85, 1.1), 0, 1))
-    floor = _wood(rng) if rng.random() < 0.6 else _hsv(rng, (0.0, 360.0), (0.0, 0.3), (0.35, 0.75))
+    floor = _wood(rng) if rng.random() < 0.6 else _hsv(rng, (0.0, 360.0), (0.0, 0.12), (0.35, 0.75))
     items = [
         Item("back_wall", "box", (2 * half_width, 0.06, height), (0.0, wall_y + 0.03, height / 2), 0.0, wall),
         Item("floor", "box", (2 * half_width, depth, 0.04), (0.0, (wall_y + front_y) / 2, -0.02), 0.0, floor),
