@@ -10,6 +10,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from gest_drake.core.features import direction_distribution
 from gest_drake.core.perception import PerceptionConfig
+from gest_drake.core.presets import VISUOMOTOR, Mode, mode_of
 from gest_drake.sources import FrameSource, as_frame_source
 from gest_drake.systems.perception import AffineFlow, HandSegmenter, MotionHistoryImage, TunedNeurons
 from gest_drake.systems.timing import frame_read_time
@@ -217,7 +218,7 @@ class ImitationDiagram:
     source_port: object | None = None  # the frame source system's image output port
 
 
-def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor", trajectory=None,
+def build_imitation_diagram(source, model, meshcat=None, mode: Mode | str = VISUOMOTOR, trajectory=None,
                             X_WB=None, perception: PerceptionConfig | None = None,
                             seed: int | None = None) -> ImitationDiagram:
     """Perception -> GRNN visuo-motor map -> imitator arm (-> Meshcat), with the gesture classifier beside.
@@ -227,10 +228,11 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
             demonstrator's camera (DemonstratorCamera), a live camera; or a video file's path.
         model: a trained gest_drake.model.GestureModel.
         meshcat: a pydrake Meshcat to draw the arm in, or None.
-        mode: "visuomotor": the arm follows the GRNN's joint angles frame by frame (seed 000);
-            "trajectory": the arm plays ``trajectory`` (T x 6, e.g. the SSGA-2 plan, seed 001) frame by
+        mode: a gest_drake.core.presets.Mode or its name. VISUOMOTOR: the arm follows the GRNN's joint
+            angles frame by frame (seed 000);
+            TRAJECTORY: the arm plays ``trajectory`` (T x 6, e.g. the SSGA-2 plan, seed 001) frame by
             frame, one configuration per video frame, while perception and the classifier run beside it.
-        trajectory: T x 6 joint angles for mode "trajectory".
+        trajectory: T x 6 joint angles for mode TRAJECTORY.
         X_WB: the arm's base pose (default: at the demonstrator's shoulder).
         perception: the perception settings and tracker (default: PerceptionConfig()).
         seed: the tracker's seed, in place of ``perception.seed``.
@@ -242,10 +244,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
     from gest_drake.systems.arm import add_arm, add_trajectory_player, joint_limits
     from gest_drake.systems.recognition import GestureClassifier, VisuomotorMap
 
-    if mode not in ("visuomotor", "trajectory"):
-        from gest_drake.errors import InvalidArgument
-
-        raise InvalidArgument("mode", f"must be 'visuomotor' or 'trajectory', not {mode!r}")
+    mode = mode_of(mode)
     source = as_frame_source(source)
     builder = DiagramBuilder()
     image_port, stages = _add_source_and_perception(builder, source,
@@ -270,7 +269,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: str = "visuomotor
     builder.Connect(stages.history.GetOutputPort("histogram"), classifier.GetInputPort("histogram"))
     # The map reads the verdict so far (a state output of the classifier: no algebraic loop).
     builder.Connect(classifier.GetOutputPort("gesture"), visuomotor.GetInputPort("gesture"))
-    if mode == "visuomotor":
+    if not mode.plans_trajectory:
         joints_port = visuomotor.GetOutputPort("joint_angles")
     else:
         joints_port = add_trajectory_player(builder, trajectory, fps).get_output_port()

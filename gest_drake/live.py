@@ -84,11 +84,12 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
 
     from gest_drake.core.perception import PerceptionConfig
     from gest_drake.diagrams import build_imitation_diagram
-    from gest_drake.imitation import GESTURE_NAMES
+    from gest_drake.core.gestures import GESTURES
+    from gest_drake.core.presets import VISUOMOTOR
     from gest_drake.systems.timing import frame_read_time
 
     perception = perception or PerceptionConfig.of_model(model)
-    built = build_imitation_diagram(camera, model, meshcat, "visuomotor", perception=perception)
+    built = build_imitation_diagram(camera, model, meshcat, VISUOMOTOR, perception=perception)
     diagram = built.diagram
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0)  # the camera paces the loop: the source waits for new frames
@@ -122,7 +123,7 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
             if last is None or int(gesture) != last:
                 last = int(gesture)
                 change = dict(frame=frames, time_s=round(time.monotonic() - started, 3), gesture=last,
-                              name=GESTURE_NAMES.get(last, "unidentified"), som_node=int(node))
+                              name=GESTURES.name(last), som_node=int(node))
                 verdicts.append(change)
                 if on_change is not None:
                     on_change(change)
@@ -139,5 +140,5 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
     return LiveSummary(frames=frames, delivered=delivered, dropped=delivered - frames,
                        seconds=time.monotonic() - started, lag_s=np.array(lags), camera_frames=np.array(numbers, int),
                        verdicts=verdicts,
-                       gesture=last or 0, gesture_name=GESTURE_NAMES.get(last or 0, "unidentified"),
+                       gesture=last or 0, gesture_name=GESTURES.name(last or 0),
                        stopped_by=stopped_by)

@@ -402,7 +402,8 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
 def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     """The realistic version of the default take ``spec`` (same person, colours and gesture), drawn from
     ``rng`` (:func:`realism_rng` of the take's seed). Returns the new TakeSpec."""
-    from gest_drake.demonstrator.gestures import GESTURE_NAMES
+    from gest_drake.core.gestures import GESTURES
+    from gest_drake.demonstrator.gestures import motion_of
 
     if mixed_format:
         width, height = MIXED_SIZES[int(rng.integers(len(MIXED_SIZES)))]
@@ -410,9 +411,9 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     else:
         width, height, fps = spec.width, spec.height, spec.fps
     motion = spec.motion
-    if spec.gesture in GESTURE_NAMES:
+    if spec.gesture in GESTURES:
         frequency = float(rng.uniform(*FREQUENCY_HZ))
-        amplitude = float(rng.uniform(*AMPLITUDE)) if spec.gesture != 4 else float(rng.uniform(0.6, 1.0))
+        amplitude = float(rng.uniform(*(motion_of(spec.gesture).webcam_amplitude_range or AMPLITUDE)))
         # Keep each take 2-6 s long: more cycles when the gesture is fast.
         cycles = float(np.clip(np.round(frequency * rng.uniform(2.0, 5.0)), 2, 10))
         motion = replace(motion, frequency_hz=frequency, amplitude=amplitude, cycles=cycles)
