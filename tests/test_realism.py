@@ -252,3 +252,14 @@ def test_a_realistic_take_written_and_read_back(tmp_path):
     frames, truth = load_take(tmp_path, spec.take_id)
     assert frames.shape == (spec.num_frames, spec.height, spec.width, 3)
     assert truth["arm_skin_area_px"].shape == (spec.num_frames,)
+
+
+def test_cli_refuses_mixed_format_without_realism(tmp_path, capsys):
+    from gest_drake import cli
+
+    out_dir = tmp_path / "ds"
+    assert cli.main(["dataset", str(out_dir), "--mixed-format"]) == 2
+    assert cli.main(["dataset", str(out_dir), "--realism", "--negatives", "-1"]) == 2
+    errors = capsys.readouterr().err.strip().splitlines()
+    assert len(errors) == 2 and "mixed" in errors[0] and "realism" in errors[0] and "negatives" in errors[1]
+    assert not out_dir.exists()
