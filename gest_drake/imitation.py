@@ -35,14 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from gest_drake.core.mhi import PAPER_DURATION
-from gest_drake.demonstrator.gestures import GESTURE_NAMES as DEMONSTRATED_GESTURES
+from gest_drake.core.gestures import GESTURES
+from gest_drake.core.presets import TRAJECTORY, VISUOMOTOR, Mode, mode_of
 from gest_drake.errors import InvalidArgument
 # draw_paths and write_html are part of this module's interface (the recording); they live in playback
 from gest_drake.playback import PlaybackPage, draw_paths, frame_views, loop_recording, set_view, write_html  # noqa: F401
 from gest_drake.scoring import imitation_indicator, observe_imitation, project_to_camera  # noqa: F401
 
-MODES = ("visuomotor", "trajectory")
-GESTURE_NAMES = {0: "unidentified", **DEMONSTRATED_GESTURES}
 MIN_FRAMES = PAPER_DURATION  # a take shorter than the MHI's memory carries no usable history
 
 
@@ -50,7 +49,7 @@ MIN_FRAMES = PAPER_DURATION  # a take shorter than the MHI's memory carries no u
 class ImitationResult:
     """What one imitation produced (all arrays per video frame, T frames)."""
 
-    gesture: int | None                # 1-4, or None when unidentified
+    gesture: int | None                # a gesture id (gest_drake.core.gestures), or None when unidentified
     gesture_name: str
     som_node: int
     som_distance: float
@@ -80,7 +79,7 @@ class ImitationResult:
         out["indicator"] = None if self.indicator is None else dict(gesture_name=self.gesture_name,
                                                                      value=self.indicator)
         out["observer"] = None if self.observer_gesture is None else dict(
-            gesture=self.observer_gesture or None, gesture_name=GESTURE_NAMES.get(self.observer_gesture, "unidentified"),
+            gesture=self.observer_gesture or None, gesture_name=GESTURES.name(self.observer_gesture),
             agrees=bool(self.gesture) and self.observer_gesture == self.gesture)
         if self.ssga is not None:
             out["ssga2"] = dict(best_cost=self.ssga.best_cost, f_p=self.ssga.f_p, f_d=self.ssga.f_d,
@@ -173,7 +172,7 @@ def _resample(trajectory: np.ndarray, frames: int) -> np.ndarray:
     return np.stack([np.interp(new, old, trajectory[:, j]) for j in range(trajectory.shape[1])], axis=1)
 
 
-def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | None = None, meshcat=None,
+def imitate(video, model, mode: Mode | str = TRAJECTORY, html: os.PathLike | str | None = None, meshcat=None,
             knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None,
             perception=None, observer: bool = False) -> ImitationResult:
     """Imitates one video with a trained model.
@@ -183,8 +182,9 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
             FrameArray, or DemonstratorCamera(spec): the simulated demonstrator as the camera, whose pose
             and intrinsics then place the retargeted path).
         model: a gest_drake.model.GestureModel.
-        mode: "trajectory" (the default: the automated observer recognises 91-100% of its imitations in the
-            README's evaluation, against 4-87% for visuomotor) or "visuomotor" (module doc).
+        mode: a gest_drake.core.presets.Mode or its name: TRAJECTORY (the default: the automated observer
+            recognises 91-100% of its imitations in the README's evaluation, against 4-87% for VISUOMOTOR) or
+            VISUOMOTOR (module doc).
         html: write the Meshcat recording as one self-contained HTML file here (atomically).
         meshcat: a pydrake Meshcat to draw in (live); one is made (localhost) when ``html`` is given.
         knowledge: a gest_drake.knowledge.KnowledgeBase (trajectory mode: seeds SSGA-2, keeps the best).
@@ -205,8 +205,7 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
 
     from gest_drake.diagrams import build_imitation_diagram, observation_from_records
 
-    if mode not in MODES:
-        raise InvalidArgument("mode", f"must be one of {', '.join(MODES)}, not {mode!r}")
+    mode = mode_of(mode)
     from gest_drake.core.perception import PerceptionConfig
     from gest_drake.sources import as_frame_source
 
@@ -223,12 +222,12 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
             meshcat = new_meshcat()
     timings = {}
     started = time.perf_counter()
-    first = build_imitation_diagram(source, model, meshcat if mode == "visuomotor" else None, "visuomotor",
+    first = build_imitation_diagram(source, model, None if mode.plans_trajectory else meshcat, VISUOMOTOR,
                                     perception=perception)
     if first.num_frames < MIN_FRAMES:
         raise InvalidArgument("video", f"has {first.num_frames} frame(s); at least {MIN_FRAMES} (the motion "
                                        "history's memory) are needed")
-    records, verdict = _observe_and_classify(first, meshcat is not None and mode == "visuomotor", progress)
+    records, verdict = _observe_and_classify(first, meshcat is not None and not mode.plans_trajectory, progress)
     timings["observe"] = time.perf_counter() - started
     observation = observation_from_records(records, first.fps, first.image_size)
     width, height = first.image_size
@@ -240,7 +239,7 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
     chain = load_arm_chain(X_WB)
     gesture, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
     ssga_result, seeded = None, False
-    if mode == "visuomotor":
+    if not mode.plans_trajectory:
         q = records["grnn_joint_angles"]
     else:
         started = time.perf_counter()
@@ -250,7 +249,8 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
         q = ssga_result.best
         timings["plan"] = time.perf_counter() - started
         started = time.perf_counter()
-        second = build_imitation_diagram(source, model, meshcat, "trajectory", trajectory=q, perception=perception)
+        second = build_imitation_diagram(source, model, meshcat, TRAJECTORY, trajectory=q,
+                                         perception=perception)
         _observe_and_classify(second, meshcat is not None, progress)
         timings["playback"] = time.perf_counter() - started
     from gest_drake.core.kinematics import forward_kinematics
@@ -270,14 +270,14 @@ def imitate(video, model, mode: str = "trajectory", html: os.PathLike | str | No
         from gest_drake.core.kinematics import forward_kinematics_frames
 
         page = _record_scene(meshcat, X_WC, forward_kinematics_frames(chain, q), retargeted.targets_world, end_effector,
-                             GESTURE_NAMES.get(gesture, "unidentified"), mode, _video_name(video, source),
-                             score_lines(GESTURE_NAMES.get(gesture, "unidentified"), indicator, observer_gesture))
+                             GESTURES.name(gesture), mode.name, _video_name(video, source),
+                             score_lines(GESTURES.name(gesture), indicator, observer_gesture))
         if html is not None:
             write_html(meshcat, html, page)
             written = str(html)
     return ImitationResult(
-        gesture=gesture or None, gesture_name=GESTURE_NAMES.get(gesture, "unidentified"), som_node=node,
-        som_distance=distance, frames=first.num_frames, mode=mode, joint_trajectory=q,
+        gesture=gesture or None, gesture_name=GESTURES.name(gesture), som_node=node,
+        som_distance=distance, frames=first.num_frames, mode=mode.name, joint_trajectory=q,
         end_effector_world=end_effector, end_effector_px=project_to_camera(end_effector, X_WC, K, width, height),
         hand_targets_world=retargeted.targets_world, observation=observation,
         grnn_joint_angles=records["grnn_joint_angles"], ssga=ssga_result, seeded_from_knowledge=seeded,
@@ -393,11 +393,11 @@ def _video_name(video, source) -> str:
 
 def score_lines(gesture_name: str, indicator: float | None, observer_gesture: int | None) -> tuple[str, ...]:
     """The imitation's scores in words (``imitate``'s output and the recorded page)."""
-    shown = gesture_name.replace("_", "/")
+    shown = gesture_name
     lines = [f"Table 1 indicator ({shown}): {indicator:.1f} of 100" if indicator is not None
              else "Table 1 indicator: none (the gesture was not recognised)"]
     if observer_gesture is not None:
-        seen = GESTURE_NAMES.get(observer_gesture, "unidentified").replace("_", "/")
+        seen = GESTURES.name(observer_gesture)
         lines.append(f"automated observer: sees {seen}" + (" (agrees)" if seen == shown and observer_gesture else ""))
     return tuple(lines)
 
@@ -417,7 +417,7 @@ def _record_scene(meshcat, X_WC, arm_points: np.ndarray, hand_targets_world: np.
     reach = 0.6 * float(np.linalg.norm(points - person.target, axis=1).max())
     draw_paths(meshcat, hand_targets_world, end_effector_world,
                line_of_sight=(person.target - reach * towards_eye, person.target + reach * towards_eye))
-    shown = gesture_name.replace("_", "/")
+    shown = gesture_name
     towards_text = "towards the camera \u2192" if towards == "right" else "\u2190 towards the camera"
     return PlaybackPage(
         title=f"{shown}, {mode} mode: {video_name}",

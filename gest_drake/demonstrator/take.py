@@ -11,7 +11,8 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from gest_drake.demonstrator.gestures import GESTURE_NAMES, RANDOM, MotionParams, sample_motion
+from gest_drake.core.gestures import GESTURES
+from gest_drake.demonstrator.gestures import RANDOM, MotionParams, sample_motion
 
 DEFAULT_SIZE = (160, 120)
 DEFAULT_FPS = 30.0
@@ -46,7 +47,7 @@ class TakeSpec:
 
     Attributes:
         take_id: unique name within a dataset, used for its file names.
-        gesture: 1-4 or "random".
+        gesture: a gesture id (gest_drake.core.gestures.GESTURES) or "random".
         split: "train" or "validation".
         seed: the take's own seed (also seeds the sensor noise).
         width, height, fps: video format.
@@ -160,8 +161,9 @@ def sample_take(take_id: str, gesture, split: str, seed: int, width: int = DEFAU
     ``mixed_format`` too, the take draws its size (160x120 to 640x480) and frame rate (15-30 fps)
     instead of taking ``width``, ``height`` and ``fps``.
     """
-    if gesture != RANDOM and gesture not in GESTURE_NAMES:
-        raise ValueError(f"gesture must be 1-4 or 'random', not {gesture!r} (negatives: sample_negative_take)")
+    if gesture != RANDOM and gesture not in GESTURES:
+        raise ValueError(f"gesture must be one of {GESTURES.ids} or {RANDOM!r}, not {gesture!r} (negatives: "
+                         "sample_negative_take)")
     rng = np.random.default_rng(seed)
     body_scale = float(rng.uniform(0.9, 1.1))
     arm_scale = float(body_scale * rng.uniform(0.93, 1.07))
