@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gest_drake.core.presets import VISUOMOTOR
+
 
 @dataclass(frozen=True)
 class BenchRow:
@@ -359,7 +361,7 @@ def bench_imitation() -> list[BenchRow]:
                                  seconds_of_video / wall, "x"))
             if meshcat is not None:
                 meshcat.Delete()
-        wall = _best_of(lambda: [imitate(v, model, mode="visuomotor") for v in videos], 2)
+        wall = _best_of(lambda: [imitate(v, model, mode=VISUOMOTOR) for v in videos], 2)
         rows.append(BenchRow("imitation", "gest-drake imitate --mode visuomotor end to end (decode, build, run, retarget), real-time "
                              "factor", seconds_of_video / wall, "x"))
     return rows
@@ -450,7 +452,7 @@ def bench_memory(seconds: float = 300.0) -> list[BenchRow]:
             rows.append(BenchRow("memory", f"peak RSS, gest-drake observe, {label}",
                                  _peak_rss_mb(["observe", video, "--out", os.path.join(folder, "o.npz")]), "MB"))
             rows.append(BenchRow("memory", f"peak RSS, gest-drake imitate, {label}",
-                                 _peak_rss_mb(["imitate", video, "--model", model, "--mode", "visuomotor",
+                                 _peak_rss_mb(["imitate", video, "--model", model, "--mode", VISUOMOTOR.name,
                                                "--no-knowledge"]), "MB"))
             os.remove(video)
     return rows
