@@ -71,7 +71,7 @@ def bench_render_realistic(sizes=((320, 240), (640, 480)), frames: int = 60) -> 
 
     from gest_drake.demonstrator.scene import build_demonstrator_diagram
     from gest_drake.demonstrator.take import sample_take, take_seed
-    from gest_drake.demonstrator.webcam import blur_sample_counts, render_realistic_frames
+    from gest_drake.demonstrator.scene import blur_sample_counts, render_realistic_frames
 
     rows = []
     for width, height in sizes:

@@ -24,18 +24,6 @@ _PACKAGE_LAYERS = {"core": CORE, "systems": SYSTEMS, "robot": SYSTEMS, "demonstr
 _MODULE_LAYERS = {"gest_drake": BASE, "gest_drake.errors": BASE, "gest_drake.store": SYSTEMS,
                   "gest_drake.video": SYSTEMS, "gest_drake.parallel": SYSTEMS, "gest_drake.progress": SYSTEMS,
                   "gest_drake.bounds": SYSTEMS, "gest_drake.cli": CLI, "gest_drake.__main__": CLI}
-# Imports known to close a circle, waiting for their fix (each with why it is there). A test checks that
-# each still exists and still closes a circle, so a fixed one must leave this list.
-KNOWN_CIRCLE_EDGES = {
-    # the face detector checks a candidate's skin with the tracker's default ColourModel (imported inside
-    # FaceDetector.detect) while the tracker imports the face detector: ColourModel belongs in a module
-    # of its own (or the detector takes the skin model as an argument)
-    ("gest_drake.core.face", "gest_drake.core.hand"),
-    # the realistic takes' module both draws a take's look (take.py imports it) and renders it with the
-    # scene's label constants (imported inside render_realistic_frames's helper) while the scene imports
-    # take.py: the drawing and the rendering halves belong in two modules
-    ("gest_drake.demonstrator.webcam", "gest_drake.demonstrator.scene"),
-}
 
 
 def _modules(package: Path = PACKAGE) -> dict[str, Path]:
@@ -140,22 +128,9 @@ def test_the_graph_sees_imports_inside_functions_and_relative_ones(tmp_path):
     assert find_cycle({"x": {"y"}, "y": set()}) is None
 
 
-def _without_known_edges(graph: dict[str, set[str]]) -> dict[str, set[str]]:
-    return {module: {t for t in targets if (module, t) not in KNOWN_CIRCLE_EDGES} for module, targets in graph.items()}
-
-
 def test_no_import_circles():
-    cycle = find_cycle(_without_known_edges(_package_graph()))
+    cycle = find_cycle(_package_graph())
     assert cycle is None, "import circle: " + " -> ".join(cycle)
-
-
-@pytest.mark.parametrize("edge", sorted(KNOWN_CIRCLE_EDGES))
-def test_each_known_circle_is_still_there(edge):
-    graph = _package_graph()
-    module, target = edge
-    assert target in graph.get(module, ()), f"{module} no longer imports {target}: remove it from KNOWN_CIRCLE_EDGES"
-    only_edge = {m: (targets if m != module else {target}) for m, targets in _without_known_edges(graph).items()}
-    assert find_cycle(only_edge), f"{module} -> {target} closes no circle any more: remove it from KNOWN_CIRCLE_EDGES"
 
 
 def test_core_imports_only_core_and_errors():

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from gest_drake.core.colour import ColourModel
 from gest_drake.errors import GestDrakeError, InvalidArgument
 
 CASCADES = ("haarcascade_frontalface_default.xml", "haarcascade_frontalface_alt2.xml")
@@ -151,8 +152,6 @@ class FaceDetector:
         if min(small.shape) < min_size:
             return None
         if self._skin is None:
-            from gest_drake.core.hand import ColourModel  # (imported here: hand.py imports this module)
-
             self._skin = ColourModel.skin()
         skin = None
         for cascade in self._load():

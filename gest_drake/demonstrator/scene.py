@@ -291,9 +291,95 @@ def render_take(spec: TakeSpec) -> RenderedTake:
     if spec.realism is None:
         frames, hand = render_frames(built.diagram, spec.times, spec.height, spec.width)
     else:
-        from gest_drake.demonstrator.webcam import render_realistic_frames
-
         frames, hand = render_realistic_frames(built, spec)
     truth = kinematic_truth(spec, built)
     truth.update(hand)
     return RenderedTake(spec, frames, truth)
+
+
+def blur_sample_counts(built, spec) -> np.ndarray:
+    """Sub-frames to average per frame (T ints, 1 to ``realism.blur_samples``): enough that the hand's
+    image moves about 2 px (2 px x width / 320 above 320 px of width) or less between two of them over
+    the exposure; 1 when it moves less than that."""
+    from gest_drake.core.camera import project
+    from gest_drake.demonstrator.gestures import joint_trajectory
+
+    realism = spec.realism
+    half = 0.5 * realism.shutter / spec.fps
+    context = built.plant.CreateDefaultContext()
+    hand = built.plant.GetFrameByName("hand_center")
+    X_CW = built.X_WC.inverse()
+    ends = []
+    for shift in (-half, half):
+        q = joint_trajectory(spec.gesture, spec.motion, spec.times + shift)
+        points = np.empty((len(q), 3))
+        for k in range(len(q)):
+            built.plant.SetPositions(context, q[k])
+            points[k] = hand.CalcPoseInWorld(context).translation()
+        camera = points @ X_CW.rotation().matrix().T + X_CW.translation()
+        ends.append(project(camera, built.K, spec.width, spec.height))
+    travel = np.linalg.norm(ends[1] - ends[0], axis=1)
+    travel = np.where(np.isfinite(travel), travel, 0.0)
+    # Sub-frames 2 px apart up to 320 px of width; wider frames are softer (lens blur grows with the
+    # width), so their sub-frames may be as far apart in the same share of the width.
+    spacing = max(2.0, 2.0 * spec.width / 320.0)
+    return np.clip(1 + np.floor(travel / spacing), 1, max(1, int(realism.blur_samples))).astype(int)
+
+
+def render_realistic_frames(built, spec) -> tuple[np.ndarray, dict]:
+    """Evaluates a realistic take's diagram (:class:`DemonstratorDiagram`) at the take's frame times, with
+    motion blur.
+
+    Each frame averages clean renders spread evenly over the exposure (``shutter`` frame intervals,
+    centred on the frame's time, so the truth at the frame's time is the blur's centre; as many as
+    :func:`blur_sample_counts` says), then goes through the webcam pipeline with the frame's own
+    generator. The labels are rendered at the frame's time.
+
+    Returns:
+        (frames T x H x W x 3 uint8, truth): hand_mask, hand_area_px, hand_visible_fraction and
+        hand_fully_visible as :func:`render_frames` gives them, and face_area_px (T, visible face
+        pixels), arm_skin_area_px (T, visible bare-arm pixels: 0 with long sleeves) and blur_samples (T).
+    """
+    from gest_drake.core.noise import frame_rng
+    from gest_drake.core.webcam import apply_webcam
+
+    realism = spec.realism
+    diagram = built.diagram
+    times = spec.times
+    T, H, W = len(times), spec.height, spec.width
+    context = diagram.CreateDefaultContext()
+    clean_port = diagram.GetOutputPort("clean_color_image")
+    label_port = diagram.GetOutputPort("label_image")
+    hand_only_port = diagram.GetOutputPort("hand_only_label_image")
+    counts = blur_sample_counts(built, spec)
+    frames = np.empty((T, H, W, 3), np.uint8)
+    hand_mask = np.empty((T, H, W), bool)
+    unoccluded, at_border = np.empty(T, np.int64), np.empty(T, bool)
+    face_area, arm_area = np.empty(T, np.int64), np.empty(T, np.int64)
+    accumulator = np.empty((H, W, 3), np.float32)
+    for k, t in enumerate(times):
+        n = int(counts[k])
+        if n == 1:
+            context.SetTime(float(t))
+            clean = clean_port.Eval(context).data[:, :, :3]
+        else:
+            accumulator[:] = 0.0
+            for offset in np.linspace(-0.5, 0.5, n) * realism.shutter / spec.fps:
+                context.SetTime(float(t + offset))
+                accumulator += clean_port.Eval(context).data[:, :, :3]
+            clean = accumulator * np.float32(1.0 / n)
+            context.SetTime(float(t))
+        labels = label_port.Eval(context).data[:, :, 0]
+        hand_mask[k] = labels == HAND_LABEL
+        face_area[k] = np.count_nonzero(labels == FACE_LABEL)
+        arm_area[k] = np.count_nonzero(labels == ARM_SKIN_LABEL)
+        alone = hand_only_port.Eval(context).data[:, :, 0] == HAND_LABEL
+        unoccluded[k] = alone.sum()
+        at_border[k] = touches_border(alone)
+        frames[k] = apply_webcam(clean, realism.look, frame_rng(spec.seed, k))
+    area = hand_mask.sum(axis=(1, 2))
+    return frames, dict(
+        hand_mask=hand_mask, hand_area_px=area.astype(np.int64),
+        hand_visible_fraction=np.where(unoccluded > 0, area / np.maximum(unoccluded, 1), 0.0),
+        hand_fully_visible=(unoccluded > 0) & (area == unoccluded) & ~at_border,
+        face_area_px=face_area, arm_skin_area_px=arm_area, blur_samples=counts)
