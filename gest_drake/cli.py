@@ -192,7 +192,8 @@ def _add_bench(subparsers) -> None:
         description="Wall-clock benchmarks (best of three where repeated). Suites: render (ms per frame of "
                     "the simulated camera at 160x120 and 320x240), perception (ms per frame of each "
                     "perception stage and of the whole perception diagram at 160x120 and 320x240, beside "
-                    "OpenCV's DIS and Farneback dense flow on the same frames), planning (SSGA-2 wall time at the "
+                    "OpenCV's DIS and Farneback dense flow on the same frames; the whole diagram and DIS also "
+                    "on a shared real clip upscaled to 640x480 and 1280x720, skipped without the clips), planning (SSGA-2 wall time at the "
                     "paper's settings for T = 30 and 90, batch forward kinematics against the MultibodyPlant's), "
                     "imitation (GRNN prediction per frame, the imitation diagram's real-time factor) and dataset (writing the "
                     "default 4 x 35-take dataset into a temporary folder; about two minutes on 2 cores); on request, "
@@ -374,6 +375,12 @@ def _add_train(subparsers) -> None:
     _add_seed(parser, "seed of the trackers and the SOM")
     _add_glove(parser, "track a blue glove instead of skin (default: the dataset's own: the glove when it was "
                        "rendered with 'dataset --glove'); the model records it for imitate and evaluate")
+    parser.add_argument("--videos", metavar="LABELS.csv",
+                        help="your own labelled clips, added to the classifier's training (they have no joint "
+                             "angles, so the GRNN learns from the takes only): a CSV with a header row and the "
+                             "columns path (relative to the CSV's folder) and gesture (1-4 or its name; blank, 0 "
+                             "or none: none of the four, a negative that teaches 'unidentified'); other columns "
+                             "are ignored. The model's manifest records each clip's path, SHA-256 and label")
     parser.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
     parser.set_defaults(run=_run_train, parser=parser)
 
@@ -383,10 +390,13 @@ def _run_train(args: argparse.Namespace) -> int:
 
     model, _ = train_model(args.dataset, args.out, preset=args.preset, jobs=args.jobs, seed=args.seed,
                            progress=not args.quiet, force=args.force,
-                           perception=_perception(args) if args.glove else None)
+                           perception=_perception(args) if args.glove else None, videos=args.videos)
     if not args.quiet:
         info = model.info
-        print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes, {info['frames']} frames, "
+        clips = info.get("videos", {}).get("clips", [])
+        print(f"model {args.out}: preset {model.preset}, {info['takes']} training takes"
+              + (f" + {len(clips)} labelled clips ({sum(1 for c in clips if not c['gesture'])} of none)"
+                 if clips else "") + f", {info['frames']} frames, "
               f"GRNN sigma {info['grnn_sigma']:g}"
               + "".join(f", gesture {g}: {sigma:g}" for g, sigma in info.get("gesture_grnn_sigma", {}).items()))
     return 0
@@ -541,7 +551,13 @@ def _add_evaluate(subparsers) -> None:
     parser.add_argument("--out", required=True, metavar="REPORT_DIR",
                         help="report folder to write: new, empty, or a report to replace with --force")
     parser.add_argument("--force", action="store_true", help="replace the report in REPORT_DIR")
-    parser.add_argument("--real", metavar="DIR", help="also classify the labelled real clips in DIR (labels.csv)")
+    parser.add_argument("--real", metavar="DIR",
+                        help="also classify the labelled real clips in DIR (DIR/labels.csv: columns path, gesture, "
+                             "as for train --videos) with each preset's synthetic-only model and with "
+                             "leave-one-condition-out models (the classifier trained again with the other "
+                             "conditions' clips; a condition is a clip's first folder, a clip without one is its "
+                             "own): 'recognised k of n' for the labelled clips, 'unidentified k of n' for the "
+                             "none-clips, per clip and per gesture")
     _add_jobs(parser, "worker processes (same results)")
     _add_seed(parser, "seed of trackers, SOM and SSGA-2")
     parser.add_argument("--ssga-budget", type=_whole(1, SSGA_BUDGET_MAX), default=None, metavar="N",
@@ -585,6 +601,16 @@ def summary_lines(results: dict, out) -> str:
                 text += f", observer recognises {np.mean(list(recognition.values())):.0f}%"
             parts.append(text)
         lines.append("; ".join(parts))
+    if "real" in results:
+        from gest_drake.labelled_clips import k_of_n
+
+        for preset in PRESETS:
+            real = results["real"]["presets"][preset.name]
+            lines.append(f"{preset.name + ' preset':14s}: real clips, synthetic-only: recognised "
+                         f"{k_of_n(real['synthetic']['recognised'])}, unidentified "
+                         f"{k_of_n(real['synthetic']['unidentified'])}; leave-one-condition-out: recognised "
+                         f"{k_of_n(real['leave_one_condition_out']['recognised'])}, unidentified "
+                         f"{k_of_n(real['leave_one_condition_out']['unidentified'])}")
     lines.append(f"published (Nope et al.): indicator mean {results['paper']['mean']:.1f}, poll recognition "
                  f"{np.mean(list(results['paper']['recognition'].values())):.1f}%")
     lines.append(f"report: {Path(out) / 'report.md'}")
