@@ -712,24 +712,22 @@ class HandTracker:
         return cv2.addWeighted(previous, gain, previous, 0.0, offset)
 
     def _background_skin(self, prob8: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
-        """Slow running mean of the colour probability at half resolution (``background_decay``): the
-        scene's own target colour (furniture), which a moving hand does not stay in long enough to reach."""
-        sub = self._subsampling(*prob8.shape)
-        current = prob8[::sub, ::sub].astype(np.float32)
-        current *= np.float32(1.0 / 255.0)
-        if previous is None:
-            return current
-        decay = self.config.background_decay
-        return cv2.addWeighted(previous, decay, current, 1.0 - decay, 0.0)
+        """Slow running mean of the colour probability (``background_decay``): the scene's own target
+        colour (furniture), which a moving hand does not stay in long enough to reach."""
+        return self._running_mean(prob8, previous, self.config.background_decay)
 
     def _skin_persistence(self, prob8: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
-        """Running mean of the colour probability at half resolution (starts at the first frame's)."""
+        """Running mean of the colour probability (``face_persistence_decay``)."""
+        return self._running_mean(prob8, previous, self.config.face_persistence_decay)
+
+    def _running_mean(self, prob8: np.ndarray, previous: np.ndarray | None, decay: float) -> np.ndarray:
+        """Exponential running mean of the colour probability at half resolution (starts at the first
+        frame's), ``decay`` per frame."""
         sub = self._subsampling(*prob8.shape)
         current = prob8[::sub, ::sub].astype(np.float32)
         current *= np.float32(1.0 / 255.0)
         if previous is None:
             return current
-        decay = self.config.face_persistence_decay
         return cv2.addWeighted(previous, decay, current, 1.0 - decay, 0.0)
 
     def _face_box(self, persistence: np.ndarray, energy: np.ndarray, height: int,

@@ -80,24 +80,22 @@ PRESET_NAMES = tuple(p.name for p in PRESETS)
 MODE_NAMES = tuple(m.name for m in MODES)
 
 
+def _named(value, known: tuple, argument: str):
+    """The member of ``known`` that is ``value`` or is named ``value``; InvalidArgument(argument) otherwise."""
+    for member in known:
+        if value == member or value == member.name:
+            return member
+    raise InvalidArgument(argument, f"must be one of {', '.join(m.name for m in known)}, not {value!r}")
+
+
 def preset_of(preset: Preset | str) -> Preset:
     """The preset named ``preset`` (or the Preset itself); InvalidArgument("preset") otherwise."""
-    if isinstance(preset, Preset) and preset in PRESETS:
-        return preset
-    for known in PRESETS:
-        if preset == known.name:
-            return known
-    raise InvalidArgument("preset", f"must be one of {', '.join(PRESET_NAMES)}, not {preset!r}")
+    return _named(preset, PRESETS, "preset")
 
 
 def mode_of(mode: Mode | str) -> Mode:
     """The mode named ``mode`` (or the Mode itself); InvalidArgument("mode") otherwise."""
-    if isinstance(mode, Mode) and mode in MODES:
-        return mode
-    for known in MODES:
-        if mode == known.name:
-            return known
-    raise InvalidArgument("mode", f"must be one of {', '.join(MODE_NAMES)}, not {mode!r}")
+    return _named(mode, MODES, "mode")
 
 
 def other_preset(preset: Preset | str) -> Preset:
