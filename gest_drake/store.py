@@ -115,21 +115,13 @@ def _refuse(argument: str | None, message: str) -> GestDrakeError:
     return InvalidArgument(argument, message) if argument else GestDrakeError(message)
 
 
+_NODE_KINDS = ((stat.S_ISREG, "a file"), (stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
+               (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
+
+
 def _kind_of_node(path: Path) -> str:
     mode = path.stat().st_mode
-    if stat.S_ISREG(mode):
-        return "a file"
-    if stat.S_ISDIR(mode):
-        return "a folder"
-    if stat.S_ISCHR(mode):
-        return "a character device"
-    if stat.S_ISBLK(mode):
-        return "a block device"
-    if stat.S_ISFIFO(mode):
-        return "a FIFO"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "not a regular file"
+    return next((name for is_kind, name in _NODE_KINDS if is_kind(mode)), "not a regular file")
 
 
 def write_target(path: os.PathLike | str) -> Path:
