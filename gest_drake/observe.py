@@ -55,22 +55,29 @@ def observe_video(path: os.PathLike | str, seed: int | None = None, progress: bo
     return observe(VideoFile(path), perception, seed, progress=progress)
 
 
-def _observe_job(path: str, seed: int | None, perception: PerceptionConfig | None) -> dict:
-    return observe_video(path, seed=seed, perception=perception)
+def _observe_job(video, seed: int | None, perception: PerceptionConfig | None) -> dict:
+    """One video in a worker: ``video`` a gest_drake.cluster.file_payload (a path, or the file's bytes)."""
+    from gest_drake.cluster import local_file
+
+    with local_file(video) as path:
+        return observe_video(path, seed=seed, perception=perception)
 
 
 def observe_videos(paths: Sequence[os.PathLike | str], seed: int | None = None, jobs: int = 1,
                    progress: bool = True, desc: str = "observing",
-                   perception: PerceptionConfig | None = None) -> list[dict]:
-    """Observes several videos, in parallel over ``jobs`` processes; results in the order of ``paths``.
+                   perception: PerceptionConfig | None = None, executor=None) -> list[dict]:
+    """Observes several videos, in parallel over ``jobs`` processes (or on ``executor``, a
+    gest_drake.cluster executor, when given: a Dask cluster's workers receive the videos' bytes); results
+    in the order of ``paths``.
 
     Every video is observed with the same settings (``perception``, tracker seed ``seed`` in place of
-    its own when given), so the result does not depend on ``jobs`` or on which other videos are in the
-    call.
+    its own when given), so the result does not depend on ``jobs``, the executor or on which other videos
+    are in the call.
     """
-    from gest_drake.parallel import map_in_processes
+    from gest_drake.cluster import executor_for, file_payload
 
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+    if executor is None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
-    return map_in_processes(_observe_job, [(str(path), seed, perception) for path in paths], jobs, progress, desc,
-                            "video")
+    with executor_for(executor, jobs, tasks=len(paths)) as executor:
+        return executor.map(_observe_job, [(file_payload(path, executor), seed, perception) for path in paths],
+                            progress, desc, "video")

@@ -30,10 +30,10 @@ from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE
 from gest_drake.demonstrator.take import (DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_negative_take, sample_take,
                                           take_seed)
 from gest_drake.errors import GestDrakeError, InvalidArgument
-from gest_drake.parallel import available_memory_bytes, map_in_processes
-from gest_drake.store import (load_npz, prepare_output_folder, read_json_object, remove_stale_temps, save_npz_atomic,
-                              write_json_atomic)
-from gest_drake.video import DEFAULT_CODEC, read_video, write_video
+from gest_drake.parallel import available_memory_bytes
+from gest_drake.store import (atomic_path, load_npz, prepare_output_folder, read_json_object, remove_stale_temps,
+                              save_npz_atomic, write_json_atomic)
+from gest_drake.video import DEFAULT_CODEC, _check_frame_count, read_video, write_video
 
 FORMAT = "gest-drake-dataset"
 VERSION = 1
@@ -305,10 +305,53 @@ def _check_existing_dataset(out_dir: Path, expected: dict) -> None:
                              "(made by another version of gest-drake?); pick another folder, or delete that one")
 
 
+def render_take_files(spec_json: dict, codec: str = DEFAULT_CODEC) -> dict:
+    """Renders one take into the bytes of its video file and its truth arrays, writing nothing that stays:
+    a task for any worker (a cluster's need not see the dataset folder).
+
+    Args:
+        spec_json: ``TakeSpec.to_json()`` of the take.
+        codec: FourCC of the video.
+
+    Returns:
+        ``dict(take_id=..., frames=T, video=bytes of the video file, truth=name -> array)``.
+    """
+    import tempfile
+
+    from gest_drake.demonstrator.scene import render_take  # pydrake: imported only when rendering
+
+    spec = TakeSpec.from_json(spec_json)
+    rendered = render_take(spec)
+    frames = np.asarray(rendered.frames)
+    lengths = {name: len(np.asarray(rendered.truth[name])) for name in ("joint_angles", "hand_px", "hand_mask")}
+    if not all(length == len(frames) for length in lengths.values()):
+        raise RuntimeError(f"take {spec.take_id}: {len(frames)} frames but truth lengths {lengths}")
+    with tempfile.TemporaryDirectory(prefix="gest-drake-take-") as folder:
+        encoded = Path(folder) / f"{spec.take_id}{VIDEO_EXTENSION}"
+        write_video(encoded, frames, spec.fps, codec)
+        video = encoded.read_bytes()
+    return dict(take_id=spec.take_id, frames=len(frames), video=video,
+                truth={name: np.asarray(value) for name, value in rendered.truth.items()})
+
+
+def store_take(out_dir: os.PathLike | str, files: dict) -> str:
+    """Writes what :func:`render_take_files` returned into the dataset folder: the video, then the truth
+    (its rename marks the take complete), each atomically. Returns the take's id."""
+    take_id = files["take_id"]
+
+    def whole(temp: Path) -> None:
+        if temp.read_bytes() != files["video"]:
+            raise ValueError("its bytes do not read back")
+        _check_frame_count(temp, files["frames"])
+
+    with atomic_path(video_path(out_dir, take_id), verify=whole) as temp:
+        temp.write_bytes(files["video"])
+    save_npz_atomic(truth_path(out_dir, take_id), **files["truth"])
+    return take_id
+
+
 def write_take(spec_json: dict, out_dir: str, codec: str = DEFAULT_CODEC) -> str:
     """Renders one take and writes its video, then its truth (the truth's rename marks it complete).
-
-    Takes and returns plain data so that it can run in a worker process.
 
     Args:
         spec_json: ``TakeSpec.to_json()`` of the take.
@@ -318,31 +361,23 @@ def write_take(spec_json: dict, out_dir: str, codec: str = DEFAULT_CODEC) -> str
     Returns:
         The take's id.
     """
-    from gest_drake.demonstrator.scene import render_take  # pydrake: imported only when rendering
-
-    spec = TakeSpec.from_json(spec_json)
-    rendered = render_take(spec)
-    frames = np.asarray(rendered.frames)
-    lengths = {name: len(np.asarray(rendered.truth[name])) for name in ("joint_angles", "hand_px", "hand_mask")}
-    if not all(length == len(frames) for length in lengths.values()):
-        raise RuntimeError(f"take {spec.take_id}: {len(frames)} frames but truth lengths {lengths}")
-    write_video(video_path(out_dir, spec.take_id), frames, spec.fps, codec)
-    save_npz_atomic(truth_path(out_dir, spec.take_id), **rendered.truth)
-    return spec.take_id
+    return store_take(out_dir, render_take_files(spec_json, codec))
 
 
-def _render_all(todo: list[TakeSpec], out_dir: Path, codec: str, jobs: int, progress: bool) -> None:
+def _render_all(todo: list[TakeSpec], out_dir: Path, codec: str, executor, progress: bool) -> None:
     if todo:
-        # On an error or Ctrl-C the takes not started are dropped; the ones running finish atomically.
-        map_in_processes(write_take, [(spec.to_json(), str(out_dir), codec) for spec in todo], jobs, progress,
-                         "rendering takes", "take")
+        # The workers render, this process writes each take as it arrives: an error or Ctrl-C leaves the
+        # takes written so far, each complete (gest_drake.cluster).
+        executor.map(render_take_files, [(spec.to_json(), codec) for spec in todo], progress, "rendering takes",
+                     "take", on_result=lambda index, files: store_take(out_dir, files))
 
 
 def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTURE,
                   train_per_gesture: int = PAPER_TRAIN_PER_GESTURE, random: int = 0, seed: int = 0,
                   size=DEFAULT_SIZE, fps: float = DEFAULT_FPS, jobs: int = 1, glove: bool = False,
                   progress: bool = True, codec: str = DEFAULT_CODEC, realism: bool = False,
-                  mixed_format: bool = False, negatives: int = 0) -> DatasetSummary:
+                  mixed_format: bool = False, negatives: int = 0, scheduler: str | None = None,
+                  executor=None) -> DatasetSummary:
     """Renders a dataset of simulated demonstrations into ``out_dir``, or completes an interrupted one.
 
     All arguments are checked before anything is written. Takes that are complete already are
@@ -355,6 +390,9 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
         jobs: worker processes rendering takes in parallel (the result does not depend on it).
         progress: show a progress bar on stderr.
         codec: FourCC of the videos.
+        scheduler: the address of a Dask cluster's scheduler to render on, in place of ``jobs``
+            (gest_drake.cluster; the result does not depend on it).
+        executor: a gest_drake.cluster executor to render on, in place of ``jobs`` and ``scheduler``.
 
     Returns:
         A :class:`DatasetSummary`.
@@ -368,7 +406,12 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
                              mixed_format, negatives)
     jobs = _check_count("jobs", jobs, 1)
     takes = plan_takes(settings)
-    check_render_memory(takes, jobs)
+    if executor is None and not scheduler:  # a cluster's workers render on their own machines
+        check_render_memory(takes, jobs)
+    if executor is None and scheduler:
+        from gest_drake.cluster import check_scheduler_address
+
+        scheduler = check_scheduler_address(scheduler)  # before anything is written
     out_dir = prepare_output_folder(out_dir, "dataset", argument="out_dir")
     manifest = _manifest(settings, takes, complete=False)
     _check_existing_dataset(out_dir, manifest)
@@ -378,10 +421,13 @@ def write_dataset(out_dir: os.PathLike | str, per_gesture: int = PAPER_PER_GESTU
     for folder in (out_dir / VIDEO_DIR, out_dir / TRUTH_DIR):  # prepare_output_folder did out_dir's own
         remove_stale_temps(folder)
     todo = [spec for spec in takes if not is_take_complete(out_dir, spec.take_id)]
-    if todo:
-        # Written first, so that the takes of a run in progress (or interrupted) are discoverable.
-        write_json_atomic(out_dir / MANIFEST, manifest)
-    _render_all(todo, out_dir, settings.codec, jobs, progress)
+    from gest_drake.cluster import executor_for
+
+    with executor_for(executor, jobs, scheduler, announce=progress, tasks=len(todo)) as executor:
+        if todo:
+            # Written first, so that the takes of a run in progress (or interrupted) are discoverable.
+            write_json_atomic(out_dir / MANIFEST, manifest)
+        _render_all(todo, out_dir, settings.codec, executor, progress)
     final = _manifest(settings, takes, complete=True)
     if not (out_dir / MANIFEST).exists() or read_manifest(out_dir) != _as_json(final):
         write_json_atomic(out_dir / MANIFEST, final)
