@@ -120,8 +120,15 @@ def _add_seed(parser, what: str) -> None:
     parser.add_argument("--seed", type=_whole(0, SEED_MAX), default=0, metavar="N", help=what)
 
 
-def _add_jobs(parser, what: str, default: int | None = 1) -> None:
+def _add_jobs(parser, what: str, default: int | None = 1, scheduler: bool = False) -> None:
     parser.add_argument("--jobs", type=_whole(1, JOBS_MAX), default=default, metavar="N", help=what)
+    if scheduler:
+        from gest_drake.cluster import SCHEDULER_ENV
+
+        parser.add_argument("--scheduler", metavar="ADDRESS", default=os.environ.get(SCHEDULER_ENV) or None,
+                            help="run the parallel work on the Dask cluster of this scheduler (tcp://HOST:PORT; "
+                                 f"default: ${SCHEDULER_ENV}) in place of --jobs local processes; the workers need "
+                                 "gest-drake, not the files (README, 'Scaling out'); same results")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -152,7 +159,7 @@ def _add_dataset(subparsers) -> None:
                         help=f"video size WIDTHxHEIGHT in pixels, from {min_w}x{min_h} to {max_w}x{max_h}")
     parser.add_argument("--fps", type=_number(*dataset.FPS_RANGE), metavar="HZ", default=30.0,
                         help=f"frame rate, {dataset.FPS_RANGE[0]:g} to {dataset.FPS_RANGE[1]:g}")
-    _add_jobs(parser, "takes rendered in parallel (does not change the result)")
+    _add_jobs(parser, "takes rendered in parallel (does not change the result)", scheduler=True)
     parser.add_argument("--glove", action="store_true", help="the demonstrator wears a blue glove")
     parser.add_argument("--realism", action="store_true",
                         help="takes that look like webcam footage: full body at 1.5-4 m anywhere in the frame, short "
@@ -175,7 +182,7 @@ def _run_dataset(args: argparse.Namespace) -> int:
     summary = write_dataset(args.out_dir, per_gesture=args.per_gesture, train_per_gesture=args.train_per_gesture,
                             random=args.random, seed=args.seed, size=args.size, fps=args.fps, jobs=args.jobs,
                             glove=args.glove, progress=not args.quiet, realism=args.realism,
-                            mixed_format=args.mixed_format, negatives=args.negatives)
+                            mixed_format=args.mixed_format, negatives=args.negatives, scheduler=args.scheduler)
     if not args.quiet:
         print(f"dataset {summary.out_dir}: {summary.planned} takes, {summary.written} written, "
               f"{summary.skipped} skipped (complete already), {summary.elapsed_s:.1f} s")
@@ -371,7 +378,7 @@ def _add_train(subparsers) -> None:
     parser.add_argument("--force", action="store_true",
                         help="replace the model in MODEL_DIR, its knowledge database included")
     parser.add_argument("--preset", choices=PRESET_NAMES, default=DEFAULT.name, help="feature preset")
-    _add_jobs(parser, "videos observed in parallel (does not change the result)")
+    _add_jobs(parser, "videos observed in parallel (does not change the result)", scheduler=True)
     _add_seed(parser, "seed of the trackers and the SOM")
     _add_glove(parser, "track a blue glove instead of skin (default: the dataset's own: the glove when it was "
                        "rendered with 'dataset --glove'); the model records it for imitate and evaluate")
@@ -390,7 +397,8 @@ def _run_train(args: argparse.Namespace) -> int:
 
     model, _ = train_model(args.dataset, args.out, preset=args.preset, jobs=args.jobs, seed=args.seed,
                            progress=not args.quiet, force=args.force,
-                           perception=_perception(args) if args.glove else None, videos=args.videos)
+                           perception=_perception(args) if args.glove else None, videos=args.videos,
+                           scheduler=args.scheduler)
     if not args.quiet:
         info = model.info
         clips = info.get("videos", {}).get("clips", [])
@@ -558,7 +566,7 @@ def _add_evaluate(subparsers) -> None:
                              "conditions' clips; a condition is a clip's first folder, a clip without one is its "
                              "own): 'recognised k of n' for the labelled clips, 'unidentified k of n' for the "
                              "none-clips, per clip and per gesture")
-    _add_jobs(parser, "worker processes (same results)")
+    _add_jobs(parser, "worker processes (same results)", scheduler=True)
     _add_seed(parser, "seed of trackers, SOM and SSGA-2")
     parser.add_argument("--ssga-budget", type=_whole(1, SSGA_BUDGET_MAX), default=None, metavar="N",
                         help="SSGA-2 evaluations per configuration (default: the paper's 1000)")
@@ -578,7 +586,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
         perception = _perception(args, GestureModel.load(args.model))
     results = evaluate(args.dataset, args.model, args.out, real=args.real, jobs=args.jobs, seed=args.seed,
                        progress=not args.quiet, ssga_budget=args.ssga_budget, observer=not args.no_observer,
-                       force=args.force, perception=perception)
+                       force=args.force, perception=perception, scheduler=args.scheduler)
     if not args.quiet:
         print(summary_lines(results, args.out))
     return 0

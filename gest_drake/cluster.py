@@ -171,7 +171,8 @@ class DaskExecutor:
         token = uuid.uuid4().hex[:12]
         name = getattr(function, "__name__", "task").strip("_")
         bar = progress_bar(total=count, desc=desc, unit=unit, disable=not progress)
-        shared_futures = {key: client.scatter(value, broadcast=True, hash=False)
+        # In a list: scatter would send a dict's values one by one.
+        shared_futures = {key: client.scatter([value], broadcast=True, hash=False)[0]
                           for key, value in (shared or {}).items()}
         running: dict = {}
         submitted = 0

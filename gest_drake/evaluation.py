@@ -44,16 +44,15 @@ import numpy as np
 from gest_drake.core.gestures import GESTURES, NEURON_FIGURE_GESTURE, PAPER_TABLE1_MEAN
 from gest_drake.core.presets import DEFAULT, MODES, PRESETS, TRAJECTORY, VISUOMOTOR, other_preset
 from gest_drake.errors import InvalidArgument
-from gest_drake.parallel import ProcessPool
 
 
 # ------------------------------------------------------------------------------------------- workers
 
-@functools.lru_cache(maxsize=4)
-def _model(folder: str):
-    from gest_drake.model import GestureModel
+def _model(payload):
+    """The GestureModel of a model folder's path, or of a gest_drake.cluster.model_payload (loaded once)."""
+    from gest_drake.cluster import load_model
 
-    return GestureModel.load(folder)
+    return load_model(payload)
 
 
 @functools.lru_cache(maxsize=2)
@@ -72,36 +71,76 @@ def _retarget(observation: dict, spec) -> np.ndarray:
     return retarget_observation(observation, default_robot_base(), _camera(spec)).targets_with_size
 
 
-def _plan_node_chain(jobs: list[dict], model_folder: str, knowledge_path: str, budget: int | None,
-                     seed: int) -> list[dict]:
-    """SSGA-2 for the takes of one SOM node, in order, through that node's knowledge database rows."""
+class _KnowledgeJournal:
+    """The knowledge database as one chain of SSGA-2 runs (one SOM node's takes) sees it in a worker: the
+    node's stored best trajectory when the chain starts, then the chain's own offers, kept by the rule of
+    gest_drake.knowledge.KnowledgeBase.offer (a lower cost replaces). Every write is recorded in
+    ``writes``, for the client to apply to the SQLite file in task order (:func:`_apply_journal`): the
+    database never leaves the client, and its rows do not depend on which worker finished first."""
+
+    def __init__(self, stored):
+        self._best = {} if stored is None else {stored.node: stored}
+        self.writes: list[tuple] = []
+
+    def best(self, node: int):
+        return self._best.get(int(node))
+
+    def offer(self, node: int, gesture: int, trajectory: np.ndarray, cost: float) -> bool:
+        from gest_drake.knowledge import StoredTrajectory
+
+        node, cost = int(node), float(cost)
+        trajectory = np.array(trajectory, dtype=np.float64)  # what the database stores, bit for bit
+        self.writes.append(("offer", node, int(gesture), trajectory, cost))
+        current = self._best.get(node)
+        better = current is None or cost < current.cost
+        trial = 1 if current is None else current.trial + 1
+        self._best[node] = (StoredTrajectory(node, int(gesture), cost, trajectory, trial) if better
+                            else StoredTrajectory(current.node, current.gesture, current.cost, current.trajectory,
+                                                  trial))
+        return better
+
+    def record_trial(self, node: int, gesture: int, evaluations, best_cost, final_cost: float, seeded: bool) -> int:
+        self.writes.append(("record_trial", int(node), int(gesture), np.asarray(evaluations), np.asarray(best_cost),
+                            float(final_cost), bool(seeded)))
+        return sum(1 for write in self.writes if write[0] == "record_trial" and write[1] == int(node))
+
+
+def _apply_journal(knowledge, writes: list[tuple]) -> None:
+    """Applies a :class:`_KnowledgeJournal`'s writes to the knowledge database, in order."""
+    for kind, *arguments in writes:
+        getattr(knowledge, kind)(*arguments)
+
+
+def _plan_node_chain(jobs: list[dict], stored, budget: int | None, seed: int) -> tuple[list[dict], list[tuple]]:
+    """SSGA-2 for the takes of one SOM node, in order, from ``stored`` (the node's best trajectory in the
+    knowledge database, or None). Returns (the plans, the knowledge database writes to apply in order)."""
     from gest_drake.core.ssga import SSGA2Config
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.imitation import plan_trajectory
-    from gest_drake.knowledge import KnowledgeBase
 
     chain = _chain()
     config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
     results = []
-    with KnowledgeBase(knowledge_path, clock=lambda: 0.0) as knowledge:
-        for job in jobs:
-            started = time.perf_counter()
-            result, seeded, ik = plan_trajectory(job["targets"], job["grnn_q"], chain, job["node"], job["gesture"],
-                                                 knowledge, seed, config, ik=job.get("ik"),
-                                                 camera=_camera(TakeSpec.from_json(job["spec"])))
-            results.append(dict(index=job["index"], q=result.best, best_cost=result.best_cost, f_p=result.f_p,
-                                f_d=result.f_d, evaluations=result.evaluations, curve=result.best_cost_curve,
-                                seeded=seeded, seconds=time.perf_counter() - started, ik=ik))
-    return results
+    knowledge = _KnowledgeJournal(stored)
+    for job in jobs:
+        started = time.perf_counter()
+        result, seeded, ik = plan_trajectory(job["targets"], job["grnn_q"], chain, job["node"], job["gesture"],
+                                             knowledge, seed, config, ik=job.get("ik"),
+                                             camera=_camera(TakeSpec.from_json(job["spec"])))
+        results.append(dict(index=job["index"], q=result.best, best_cost=result.best_cost, f_p=result.f_p,
+                            f_d=result.f_d, evaluations=result.evaluations, curve=result.best_cost_curve,
+                            seeded=seeded, seconds=time.perf_counter() - started, ik=ik))
+    return results, knowledge.writes
 
 
-def _observe_imitation(spec_json: dict, trajectory: np.ndarray, model_folders: tuple, perception) -> list[int]:
+def _observe_imitation(spec_json: dict, trajectory: np.ndarray, preset: str, perception, models: dict) -> list[int]:
     """The automated observer (gest_drake.scoring.observe_imitation) in a worker: the take's camera and
-    room from its JSON, the models from their folders, ``perception`` a PerceptionConfig."""
+    room from its JSON, ``preset``'s model from ``models`` (preset name -> gest_drake.cluster.model_payload,
+    shared by the tasks), ``perception`` a PerceptionConfig."""
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.scoring import observe_imitation
 
-    return observe_imitation(TakeSpec.from_json(spec_json), trajectory, [_model(f) for f in model_folders], perception)
+    return observe_imitation(TakeSpec.from_json(spec_json), trajectory, [_model(models[preset])], perception)
 
 
 # ------------------------------------------------------------------------------------------- helpers
@@ -133,7 +172,7 @@ class _Run:
 
     dataset: Path
     report: Path            # the report folder being written (renamed into place at the end)
-    pool: ProcessPool
+    pool: object            # the gest_drake.cluster executor of the run's parallel work
     jobs: int
     seed: int
     progress: bool
@@ -163,7 +202,7 @@ class _Takes:
 def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: os.PathLike | str,
              real: os.PathLike | str | None = None, jobs: int = 1, seed: int = 0, progress: bool = True,
              ssga_budget: int | None = None, observer: bool = True, force: bool = False,
-             perception=None, train_observations: list[dict] | None = None) -> dict:
+             perception=None, train_observations: list[dict] | None = None, scheduler: str | None = None) -> dict:
     """Evaluates a model on a dataset's validation takes and writes the report folder (atomically).
 
     Args:
@@ -174,6 +213,8 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         real: a folder of labelled real clips (``labels.csv``: path, gesture; gest_drake.labelled_clips),
             classified by the synthetic-only and leave-one-condition-out models, imitated, reported apart.
         jobs: worker processes (the results do not depend on it).
+        scheduler: the address of a Dask cluster's scheduler to run the parallel work on, in place of
+            ``jobs`` (gest_drake.cluster; the results do not depend on it).
         seed: seed of the trackers, the SOM of the other preset and SSGA-2.
         progress: progress bars on stderr.
         ssga_budget: SSGA-2 evaluations per configuration (default: the paper's 1000 T).
@@ -198,6 +239,10 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
         from gest_drake.labelled_clips import labels_of_folder, read_labels
 
         real_clips = read_labels(labels_of_folder(real))
+    if scheduler:
+        from gest_drake.cluster import check_scheduler_address
+
+        scheduler = check_scheduler_address(scheduler)  # before anything is written
     out_dir = _check_arguments(out_dir, jobs, ssga_budget, force)
     started = time.perf_counter()
     given = GestureModel.load(model_dir)
@@ -205,7 +250,9 @@ def evaluate(dataset: os.PathLike | str, model_dir: os.PathLike | str, out_dir: 
 
     perception = (perception or PerceptionConfig.of_model(given)).with_seed(seed)
     validation = dataset_takes(dataset, "validation", gestures_only=False)
-    pool = ProcessPool(jobs)
+    from gest_drake.cluster import open_executor
+
+    pool = open_executor(jobs, scheduler, announce=progress)
     try:
         with atomic_directory(out_dir, kind="report") as report:
             run = _Run(Path(dataset), report, pool, jobs, seed, progress, ssga_budget, {}, perception)
@@ -256,7 +303,7 @@ def _train_other_preset(run: _Run, given, model_dir: Path, train_observations: l
     models_dir = run.report / "models"
     models_dir.mkdir()
     if train_observations is None:
-        train_observations = observe_videos(dataset_takes(run.dataset, "train").video_paths(), jobs=run.jobs,
+        train_observations = observe_videos(dataset_takes(run.dataset, "train").video_paths(), executor=run.pool,
                                             progress=run.progress, desc="observing training takes",
                                             perception=run.perception)
     train_model(run.dataset, models_dir / other.name, preset=other.name, seed=run.seed, progress=False,
@@ -274,7 +321,7 @@ def _observe(run: _Run, validation) -> _Takes:
     from gest_drake.training import check_take_lengths
 
     started = time.perf_counter()
-    observations = observe_videos(validation.video_paths(), jobs=run.jobs, progress=run.progress,
+    observations = observe_videos(validation.video_paths(), executor=run.pool, progress=run.progress,
                                   desc="observing validation takes", perception=run.perception)
     run.timings["observe_s"] = time.perf_counter() - started
     entries = validation.entries
@@ -367,12 +414,16 @@ def _plan_trajectories(run: _Run, preset, folder: str, takes: _Takes, verdicts: 
         node_jobs.setdefault(node, []).append(dict(index=k, targets=takes.targets[k], grnn_q=visuomotor[k],
                                                    gesture=verdict.gesture, node=verdict.node, ik=ik_cache.get(k),
                                                    spec=takes.entries[k]["demonstrator"]))
-    knowledge = run.report / f"knowledge_{preset.name}.sqlite"
-    KnowledgeBase(knowledge).close()  # created here, so the workers only open it
-    planned = run.pool.map(_plan_node_chain,
-                           [(c, folder, str(knowledge), run.ssga_budget, run.seed) for c in node_jobs.values()],
-                           run.progress, f"SSGA-2 ({preset.name})", "node")
-    plans = {r["index"]: r for chain_results in planned for r in chain_results}
+    # The database stays here: each chain starts from its node's row and hands back its writes, applied
+    # in chain order (the order of the chains' first takes), whatever finished first.
+    with KnowledgeBase(run.report / f"knowledge_{preset.name}.sqlite", clock=lambda: 0.0) as knowledge:
+        chains = list(node_jobs.values())
+        stored = [knowledge.best(c[0]["node"]) if c[0]["gesture"] else None for c in chains]
+        planned = run.pool.map(_plan_node_chain, [(c, s, run.ssga_budget, run.seed) for c, s in zip(chains, stored)],
+                               run.progress, f"SSGA-2 ({preset.name})", "node")
+        for _, writes in planned:
+            _apply_journal(knowledge, writes)
+    plans = {r["index"]: r for chain_results, _ in planned for r in chain_results}
     for k, plan in plans.items():
         ik_cache[k] = plan["ik"]
     return plans
@@ -399,9 +450,13 @@ def _automated_observer(run: _Run, takes: _Takes, folders: dict, trajectories: d
     started = time.perf_counter()
     order = [(preset.name, mode.name) for preset in PRESETS for mode in MODES]
     idx = takes.gesture_indices
-    calls = [(takes.entries[k]["demonstrator"], trajectories[preset][mode][k], (folders[preset],), run.perception)
+    from gest_drake.cluster import model_payload
+
+    calls = [(takes.entries[k]["demonstrator"], trajectories[preset][mode][k], preset, run.perception)
              for preset, mode in order for k in idx]
-    seen = run.pool.map(_observe_imitation, calls, run.progress, "observer (rendering imitations)", "imitation")
+    models = {preset: model_payload(folder, run.pool) for preset, folder in folders.items()}
+    seen = run.pool.map(_observe_imitation, calls, run.progress, "observer (rendering imitations)", "imitation",
+                        shared=dict(models=models))
     for n, (preset, mode) in enumerate(order):
         observed = np.array([verdict[0] for verdict in seen[n * len(idx):(n + 1) * len(idx)]])
         table2 = confusion_table(takes.labels[idx], observed, GESTURES.ids)
@@ -555,7 +610,7 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
     from gest_drake.robot.ik import solve_path_ik
     from gest_drake.training import dataset_takes
 
-    observations = observe_videos([clip.file for clip in clips], jobs=run.jobs, progress=run.progress,
+    observations = observe_videos([clip.file for clip in clips], executor=run.pool, progress=run.progress,
                                   desc="observing real clips", perception=run.perception)
     labels = np.array([clip.gesture for clip in clips], int)
     train_labels = dataset_takes(run.dataset, "train").labels

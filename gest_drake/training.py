@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -88,7 +87,7 @@ def dataset_perception(dataset: os.PathLike | str):
 def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: Preset | str = DEFAULT,
                 jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None,
                 force: bool = False, perception=None, videos: os.PathLike | str | None = None,
-                clip_observations: list[dict] | None = None):
+                clip_observations: list[dict] | None = None, scheduler: str | None = None):
     """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
 
     Args:
@@ -109,6 +108,8 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
             angles); recorded in the model (``info["videos"]``: the labels file and each clip's path,
             SHA-256 and label).
         clip_observations: the clips' observations, when the caller has them already.
+        scheduler: the address of a Dask cluster's scheduler to observe the takes on, in place of ``jobs``
+            (gest_drake.cluster; the result does not depend on it).
 
     Returns:
         (model, observations of the training takes).
@@ -122,30 +123,37 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         from gest_drake.labelled_clips import read_labels
 
         clips = read_labels(videos)
+    if scheduler:
+        from gest_drake.cluster import check_scheduler_address
+
+        scheduler = check_scheduler_address(scheduler)  # before anything is written
     if out_dir is not None:
         from gest_drake.store import prepare_output_folder
 
         prepare_output_folder(out_dir, "model", force)
     takes = dataset_takes(dataset, "train")
     perception = (perception or dataset_perception(dataset)).with_seed(seed)
-    started = time.perf_counter()
-    if observations is None:
-        observations = observe_videos(takes.video_paths(), jobs=jobs, progress=progress,
-                                      desc="observing training takes", perception=perception)
-    if clips and clip_observations is None:
-        clip_observations = observe_videos([clip.file for clip in clips], jobs=jobs, progress=progress,
-                                           desc="observing labelled clips", perception=perception)
-    observed_s = time.perf_counter() - started
+    if observations is None or (clips and clip_observations is None):
+        from gest_drake.cluster import executor_for
+
+        videos_to_observe = (len(takes.entries) if observations is None else 0) + len(clips)
+        with executor_for(None, jobs, scheduler, announce=progress, tasks=videos_to_observe) as executor:
+            if observations is None:
+                observations = observe_videos(takes.video_paths(), executor=executor, progress=progress,
+                                              desc="observing training takes", perception=perception)
+            if clips and clip_observations is None:
+                clip_observations = observe_videos([clip.file for clip in clips], executor=executor,
+                                                   progress=progress, desc="observing labelled clips",
+                                                   perception=perception)
+    # No timings in the model's manifest: the same dataset and seed give the same model folder, bit for bit.
     info = dict(dataset=str(Path(dataset).resolve()), train_takes=takes.ids, seed=int(seed),
-                observe_s=round(observed_s, 2), perception=perception.to_json())
+                perception=perception.to_json())
     if clips:
         info["videos"] = dict(labels=str(Path(videos).resolve()), clips=[clip.to_json() for clip in clips])
-    started = time.perf_counter()
     joint_angles = takes.joint_angles()
     check_take_lengths(takes, observations, joint_angles)
     model = GestureModel.fit(observations, joint_angles, takes.labels, preset=preset, seed=seed, info=info,
                              clip_observations=clip_observations or [], clip_labels=[clip.gesture for clip in clips])
-    model.info["fit_s"] = round(time.perf_counter() - started, 2)
     if out_dir is not None:
         model.save(out_dir)
     return model, observations
