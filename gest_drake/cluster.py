@@ -234,9 +234,13 @@ def check_scheduler_address(address: str) -> str:
     from distributed.comm import parse_address
     from distributed.comm.addressing import parse_host_port, unparse_address
 
+    from distributed.comm.registry import backends
+
     text = str(address).strip()
     try:
         scheme, location = parse_address(text)
+        if scheme not in backends:
+            raise ValueError(f"unknown scheme {scheme!r}; Dask knows {', '.join(sorted(backends))}")
         host, port = parse_host_port(location) if scheme in ("tcp", "tls") else (None, None)
     except (ValueError, TypeError) as error:
         raise InvalidArgument("scheduler", f"{address!r} is not a Dask scheduler address such as "
