@@ -88,21 +88,46 @@ def bench_render_realistic(sizes=((320, 240), (640, 480)), frames: int = 60) -> 
     return rows
 
 
-def bench_dataset(per_gesture: int = 35, train_per_gesture: int = 12, jobs: int | None = None) -> list[BenchRow]:
-    """Wall time of writing the default dataset (seed 000's 4 x 35 takes) into a temporary folder."""
+def bench_dataset(per_gesture: int = 35, train_per_gesture: int = 12, jobs: int | None = None,
+                  cluster: bool = True) -> list[BenchRow]:
+    """Wall time of writing the default dataset (seed 000's 4 x 35 takes) into a temporary folder with
+    ``jobs`` local worker processes (gest_drake.parallel.ProcessPool), then (``cluster``) the same dataset
+    on a Dask LocalCluster of ``jobs`` worker processes (gest_drake.cluster.local_cluster, its start
+    included) in the same run: their ratio is the cluster's overhead, and both must give the same files."""
     from gest_drake.demonstrator.dataset import write_dataset
 
     jobs = jobs or os.cpu_count() or 1
+    settings = dict(per_gesture=per_gesture, train_per_gesture=train_per_gesture, progress=True)
     with tempfile.TemporaryDirectory(prefix="gest-drake-bench-") as folder:
+        pool_dir, cluster_dir = Path(folder) / "pool", Path(folder) / "cluster"
         start = time.perf_counter()
-        summary = write_dataset(os.path.join(folder, "dataset"), per_gesture=per_gesture,
-                                train_per_gesture=train_per_gesture, jobs=jobs, progress=True)
+        summary = write_dataset(pool_dir, jobs=jobs, **settings)
         seconds = time.perf_counter() - start
-        frames = _count_frames(os.path.join(folder, "dataset"))
-    return [
-        BenchRow("dataset", f"write {summary.planned} takes ({frames} frames, --jobs {jobs})", seconds, "s"),
-        BenchRow("dataset", "throughput", frames / seconds, "frames/s"),
-    ]
+        frames = _count_frames(str(pool_dir))
+        rows = [BenchRow("dataset", f"write {summary.planned} takes ({frames} frames, --jobs {jobs}: process pool)",
+                         seconds, "s"),
+                BenchRow("dataset", "throughput", frames / seconds, "frames/s")]
+        if cluster:
+            from gest_drake.cluster import local_cluster
+
+            start = time.perf_counter()
+            with local_cluster(jobs) as running:
+                started = time.perf_counter() - start
+                write_dataset(cluster_dir, scheduler=running.scheduler_address, **settings)
+                cluster_seconds = time.perf_counter() - start
+            same = _same_files(pool_dir, cluster_dir)
+            rows += [BenchRow("dataset", f"write {summary.planned} takes (Dask LocalCluster, {jobs} workers, its "
+                                         f"{started:.1f} s start included)", cluster_seconds, "s"),
+                     BenchRow("dataset", "Dask cluster / process pool (same run)", cluster_seconds / seconds, "x"),
+                     BenchRow("dataset", "the cluster's files are the pool's, bit for bit (1 yes, 0 no)",
+                              float(same), "")]
+    return rows
+
+
+def _same_files(a: Path, b: Path) -> bool:
+    files = sorted(path.relative_to(a) for path in a.rglob("*") if path.is_file())
+    return files == sorted(path.relative_to(b) for path in b.rglob("*") if path.is_file()) and all(
+        (a / name).read_bytes() == (b / name).read_bytes() for name in files)
 
 
 def _count_frames(dataset_dir: str) -> int:

@@ -16,7 +16,7 @@ Every executor has the same :meth:`map`: results in submission order whatever ra
 (a Dask cluster receives them once). The tasks are plain functions of plain data that return results and
 write nothing; the client alone writes files (atomically, gest_drake.store). Dask workers may not share
 the client's file system (``remote`` is True): tasks carry the bytes of the files they read
-(:func:`file_payload`, :func:`model_payload`) instead of paths. Since every task is pure and seeded on its
+(:func:`file_payload`, :func:`folder_payload`) instead of paths. Since every task is pure and seeded on its
 own, the results are bit for bit those of one process.
 
 Faults: a Dask worker that dies in the middle of a task (killed, out of memory, its machine gone) has its
@@ -28,7 +28,6 @@ itself (ProcessPool). Ctrl-C in the client cancels the cluster's tasks; what was
 from __future__ import annotations
 
 import contextlib
-import functools
 import hashlib
 import logging
 import os
@@ -333,59 +332,43 @@ def local_file(payload) -> Iterator[Path]:
 
 
 @dataclass(frozen=True)
-class ModelFiles:
-    """A model folder's files (manifest.json and its .npz arrays, not its knowledge database), sent to a
-    worker in place of the folder; ``digest`` identifies the content (a worker loads each model once)."""
+class FolderData:
+    """Files of a folder (name, bytes), sent to a worker in place of the folder's path; ``name`` is the
+    client's path, for messages; ``digest`` identifies the content (for a worker's caches)."""
 
     name: str
     files: tuple  # (file name, bytes) pairs
     digest: str
 
 
-def model_payload(folder: os.PathLike | str, executor):
-    """What a task needs to load the model at ``folder``: the folder's path for workers on this machine,
-    its files' bytes for a cluster's."""
+def folder_payload(folder: os.PathLike | str, names: Sequence[str], executor):
+    """What a task needs to read the files ``names`` of ``folder``: the folder's path for workers on this
+    machine, the files' bytes for a cluster's."""
     if not getattr(executor, "remote", False):
         return str(folder)
-    from gest_drake.model import MANIFEST, read_model_manifest
-
     folder = Path(folder)
-    names = [MANIFEST] + list(read_model_manifest(folder)["files"])
     files = tuple((name, (folder / name).read_bytes()) for name in names)
     digest = hashlib.sha256(b"".join(name.encode() + b"\0" + data for name, data in files)).hexdigest()
-    return ModelFiles(str(folder), files, digest)
+    return FolderData(str(folder), files, digest)
 
 
-def load_model(payload):
-    """The GestureModel of a :func:`model_payload`, loaded once per process."""
-    if isinstance(payload, ModelFiles):
-        return _model_from_files(payload.digest, payload)
-    return _model_from_folder(str(payload))
+def payload_key(payload) -> str:
+    """What identifies a :func:`folder_payload` (or :func:`file_payload`) for a cache: its path, or the
+    digest of its bytes."""
+    return f"sha256:{payload.digest}" if isinstance(payload, FolderData) else str(payload)
 
 
-@functools.lru_cache(maxsize=4)
-def _model_from_folder(folder: str):
-    from gest_drake.model import GestureModel
-
-    return GestureModel.load(folder)
-
-
-_MODELS_BY_DIGEST: dict = {}
-
-
-def _model_from_files(digest: str, payload: ModelFiles):
-    from gest_drake.model import GestureModel
-
-    if digest not in _MODELS_BY_DIGEST:
-        with tempfile.TemporaryDirectory(prefix="gest-drake-model-") as folder:
-            for name, data in payload.files:
-                (Path(folder) / name).write_bytes(data)
-            model = GestureModel.load(folder)
-        model.folder = None  # the temporary folder is gone
-        if len(_MODELS_BY_DIGEST) >= 4:
-            _MODELS_BY_DIGEST.pop(next(iter(_MODELS_BY_DIGEST)))
-        _MODELS_BY_DIGEST[digest] = model
-    return _MODELS_BY_DIGEST[digest]
+@contextlib.contextmanager
+def local_folder(payload) -> Iterator[Path]:
+    """The folder of a :func:`folder_payload` in the worker: the path itself, or the files written to a
+    temporary folder of the worker's own (removed after the block)."""
+    if not isinstance(payload, FolderData):
+        yield Path(payload)
+        return
+    with tempfile.TemporaryDirectory(prefix="gest-drake-") as folder:
+        for name, data in payload.files:
+            (Path(folder) / name).write_bytes(data)
+        yield Path(folder)
 
 
 # ------------------------------------------------------------------------------------------- local clusters

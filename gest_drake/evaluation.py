@@ -48,11 +48,34 @@ from gest_drake.errors import InvalidArgument
 
 # ------------------------------------------------------------------------------------------- workers
 
-def _model(payload):
-    """The GestureModel of a model folder's path, or of a gest_drake.cluster.model_payload (loaded once)."""
-    from gest_drake.cluster import load_model
+_MODELS: dict = {}  # gest_drake.cluster.payload_key -> GestureModel, in this process
 
-    return load_model(payload)
+
+def _model(payload):
+    """The GestureModel of a model folder's path or of its :func:`_model_payload`, loaded once per process."""
+    from gest_drake.cluster import FolderData, local_folder, payload_key
+    from gest_drake.model import GestureModel
+
+    key = payload_key(payload)
+    if key not in _MODELS:
+        with local_folder(payload) as folder:
+            model = GestureModel.load(folder)
+        if isinstance(payload, FolderData):
+            model.folder = None  # a temporary copy, gone
+        if len(_MODELS) >= 4:
+            _MODELS.pop(next(iter(_MODELS)))
+        _MODELS[key] = model
+    return _MODELS[key]
+
+
+def _model_payload(folder: str, executor):
+    """What a task of ``executor`` needs to load the model at ``folder``: its path, or for a cluster the
+    bytes of its manifest and arrays (gest_drake.cluster.folder_payload; not its knowledge database)."""
+    from gest_drake.cluster import folder_payload
+    from gest_drake.model import MANIFEST, read_model_manifest
+
+    names = [MANIFEST] + list(read_model_manifest(Path(folder))["files"]) if executor.remote else []
+    return folder_payload(folder, names, executor)
 
 
 @functools.lru_cache(maxsize=2)
@@ -135,7 +158,7 @@ def _plan_node_chain(jobs: list[dict], stored, budget: int | None, seed: int) ->
 
 def _observe_imitation(spec_json: dict, trajectory: np.ndarray, preset: str, perception, models: dict) -> list[int]:
     """The automated observer (gest_drake.scoring.observe_imitation) in a worker: the take's camera and
-    room from its JSON, ``preset``'s model from ``models`` (preset name -> gest_drake.cluster.model_payload,
+    room from its JSON, ``preset``'s model from ``models`` (preset name -> :func:`_model_payload`,
     shared by the tasks), ``perception`` a PerceptionConfig."""
     from gest_drake.demonstrator.take import TakeSpec
     from gest_drake.scoring import observe_imitation
@@ -450,11 +473,9 @@ def _automated_observer(run: _Run, takes: _Takes, folders: dict, trajectories: d
     started = time.perf_counter()
     order = [(preset.name, mode.name) for preset in PRESETS for mode in MODES]
     idx = takes.gesture_indices
-    from gest_drake.cluster import model_payload
-
     calls = [(takes.entries[k]["demonstrator"], trajectories[preset][mode][k], preset, run.perception)
              for preset, mode in order for k in idx]
-    models = {preset: model_payload(folder, run.pool) for preset, folder in folders.items()}
+    models = {preset: _model_payload(folder, run.pool) for preset, folder in folders.items()}
     seen = run.pool.map(_observe_imitation, calls, run.progress, "observer (rendering imitations)", "imitation",
                         shared=dict(models=models))
     for n, (preset, mode) in enumerate(order):

@@ -2,7 +2,7 @@
 no circles, core imports nothing outside core but gest_drake.errors, and no layer imports a higher one.
 
 Layers, lowest first: base (the package itself and errors) < core < systems, robot and the file
-utilities (store, video, parallel, progress) < demonstrator < the jobs (every other module at the top
+utilities (store, video, parallel, cluster, progress) < demonstrator < the jobs (every other module at the top
 level) < cli. A module may import its own layer and the ones below.
 """
 
@@ -23,7 +23,8 @@ _PACKAGE_LAYERS = {"core": CORE, "systems": SYSTEMS, "robot": SYSTEMS, "demonstr
 # systems module reads videos, the demonstrator writes datasets through them).
 _MODULE_LAYERS = {"gest_drake": BASE, "gest_drake.errors": BASE, "gest_drake.store": SYSTEMS,
                   "gest_drake.video": SYSTEMS, "gest_drake.parallel": SYSTEMS, "gest_drake.progress": SYSTEMS,
-                  "gest_drake.bounds": SYSTEMS, "gest_drake.cli": CLI, "gest_drake.__main__": CLI}
+                  "gest_drake.bounds": SYSTEMS, "gest_drake.cluster": SYSTEMS, "gest_drake.dask_worker": SYSTEMS,
+                  "gest_drake.cli": CLI, "gest_drake.__main__": CLI}
 
 
 def _modules(package: Path = PACKAGE) -> dict[str, Path]:
