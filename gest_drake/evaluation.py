@@ -25,9 +25,11 @@ in named stages that :func:`evaluate` calls in turn:
 
 The numbers come from the same numpy cores the Drake systems wrap, called directly (no simulator) so
 that hundreds of imitations fit in minutes; tests check the two paths agree. Work is spread over
-``jobs`` processes and gives exactly the serial result: perception and rendering are per take; SSGA-2
-runs per SOM node, each node's takes in dataset order, so each node's knowledge database history is
-the same whatever the number of jobs.
+``jobs`` processes or a Dask cluster's workers (``scheduler``, gest_drake.cluster) and gives exactly the
+serial result: perception and rendering are per take; SSGA-2 runs per SOM node, each node's takes in
+dataset order, and hands its knowledge database writes back to the client, which applies them in the
+order of the nodes' first takes: the database stays one SQLite file here, with the same rows whatever
+ran the work. A cluster's workers receive the videos' and the models' bytes, not their paths.
 """
 
 from __future__ import annotations

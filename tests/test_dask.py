@@ -162,9 +162,24 @@ def test_the_command_line_on_a_scheduler_and_two_workers_started_by_dask(referen
         with Client(address, set_as_default=False, timeout=30) as client:
             client.wait_for_workers(2, timeout=90)
         out = tmp_path / "dataset"
-        done = subprocess.run([sys.executable, "-m", "gest_drake", "dataset", str(out), "--scheduler", address]
-                              + CLI_SETTINGS, capture_output=True, text=True, timeout=600)
+        command = [sys.executable, "-m", "gest_drake", "dataset", str(out), "--scheduler", address] + CLI_SETTINGS
+        # Ctrl-C once two takes are written: complete takes only, and the same command finishes the rest.
+        first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 300
+        while len(list((out / "truth").glob("*.npz"))) < 2:
+            assert time.monotonic() < deadline and first.poll() is None, "no two takes written"
+            time.sleep(0.05)
+        first.send_signal(signal.SIGINT)
+        assert first.wait(timeout=60) == 130
+        stderr = first.stderr.read()
+        assert stderr.rstrip().endswith("gest-drake: interrupted") and "Traceback" not in stderr, stderr
+        truths = {path.stem for path in (out / "truth").iterdir()}
+        videos = {path.stem for path in (out / "videos").iterdir()}
+        assert 2 <= len(truths) < 8 and truths <= videos  # a take with a truth file is complete
+        assert not [path for path in out.rglob("*") if path.name.startswith(".")]  # no temporaries left
+        done = subprocess.run(command, capture_output=True, text=True, timeout=600)
         assert done.returncode == 0, done.stderr
+        assert f"{8 - len(truths)} written, {len(truths)} skipped" in done.stdout
         dashboard = [line for line in done.stderr.splitlines() if "dashboard" in line]
         assert len(dashboard) == 1 and dashboard[0].startswith("gest-drake: Dask dashboard at http://127.0.0.1:")
         _same_files(reference / "dataset", out)
