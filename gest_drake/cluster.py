@@ -176,7 +176,7 @@ class DaskExecutor:
         running: dict = {}
         submitted = 0
 
-        def submit() -> None:
+        def submit():
             nonlocal submitted
             future = client.submit(function, *argument_lists[submitted], key=f"{name}-{token}-{submitted}",
                                    pure=False, **shared_futures)
@@ -189,7 +189,7 @@ class DaskExecutor:
             queue = as_completed([submit() for _ in range(min(window, count))], loop=client.loop)
             for future in queue:
                 index, _ = running.pop(future.key)
-                value = future.result()
+                value = self._result(future, desc or name)
                 future.release()
                 results[index] = on_result(index, value) if on_result is not None else value
                 bar.update()
@@ -203,6 +203,21 @@ class DaskExecutor:
             bar.close()
             for future in shared_futures.values():
                 future.release()
+
+    def _result(self, future, what: str):
+        """The future's result; the cluster's own failures (not the task's) as one-line errors."""
+        import concurrent.futures
+
+        from distributed import KilledWorker
+
+        try:
+            return future.result()
+        except KilledWorker as error:
+            raise GestDrakeError(f"{what}: the workers running one task died one after the other ({error}); out "
+                                 "of memory? what was written so far is complete") from None
+        except concurrent.futures.CancelledError:
+            raise GestDrakeError(f"{what}: the Dask cluster at {self.address} dropped the work (its scheduler "
+                                 "gone?); what was written so far is complete: run the command again") from None
 
     def close(self) -> None:
         self.client.close()
