@@ -166,7 +166,7 @@ def test_the_command_line_on_a_scheduler_and_two_workers_started_by_dask(referen
         # Ctrl-C once two takes are written: complete takes only, and the same command finishes the rest.
         first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         deadline = time.monotonic() + 300
-        while len(list((out / "truth").glob("*.npz"))) < 2:
+        while len([path for path in (out / "truth").glob("*.npz") if not path.name.startswith(".")]) < 2:
             assert time.monotonic() < deadline and first.poll() is None, "no two takes written"
             time.sleep(0.05)
         first.send_signal(signal.SIGINT)
