@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,6 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from gest_drake.core.features import direction_distribution
 from gest_drake.core.perception import PerceptionConfig
 from gest_drake.core.presets import VISUOMOTOR, Mode, mode_of
+from gest_drake.core.view import WorkingView, choose_view
 from gest_drake.sources import FrameSource, as_frame_source
 from gest_drake.systems.perception import AffineFlow, HandSegmenter, MotionHistoryImage, TunedNeurons
 from gest_drake.systems.timing import frame_read_time
@@ -50,22 +52,27 @@ class PerceptionDiagram:
         return self.source.size
 
 
-PERCEPTION_OUTPUTS = (("segmenter", "hand_state"), ("segmenter", "hand_mask"), ("flow", "theta"),
+PERCEPTION_OUTPUTS = (("segmenter", "hand_state"), ("segmenter", "hand_mask"), ("segmenter", "body"), ("flow", "theta"),
                       ("neurons", "v1_mt"), ("neurons", "mst"), ("history", "history"), ("history", "histogram"))
 
 
 def add_perception(builder: DiagramBuilder, image_port, width: int, height: int, fps: float,
-                   perception: PerceptionConfig | None = None, tracker=None) -> PerceptionSystems:
+                   perception: PerceptionConfig | None = None, tracker=None,
+                   view: WorkingView | None = None) -> PerceptionSystems:
     """Adds hand_segmenter -> affine_flow -> tuned_neurons -> motion_history to ``builder``, fed by
     ``image_port`` (an ImageRgba8U output: any frame source's, gest_drake.sources) of ``width`` x
-    ``height`` frames at ``fps``, with the settings of ``perception`` (default: PerceptionConfig()) and
-    ``tracker`` (default: the one ``perception`` makes)."""
+    ``height`` frames at ``fps``, with the settings of ``perception`` (default: PerceptionConfig()),
+    ``tracker`` (default: the one ``perception`` makes) and working ``view`` (gest_drake.core.view;
+    default: the input frames themselves)."""
     perception = perception or PerceptionConfig()
     if tracker is None:
         tracker = perception.make_tracker()
-    segmenter = builder.AddNamedSystem("hand_segmenter", HandSegmenter(width, height, fps, tracker=tracker))
-    flow = builder.AddNamedSystem("affine_flow", AffineFlow(width, height, perception.flow))
-    neurons = builder.AddNamedSystem("tuned_neurons", TunedNeurons(width, height, perception.neurons))
+    view = view if view is not None else WorkingView.of_input(width, height)
+    work_w, work_h = view.size
+    segmenter = builder.AddNamedSystem("hand_segmenter", HandSegmenter(width, height, fps, tracker=tracker,
+                                                                       view=view))
+    flow = builder.AddNamedSystem("affine_flow", AffineFlow(work_w, work_h, perception.flow, view=view))
+    neurons = builder.AddNamedSystem("tuned_neurons", TunedNeurons(work_w, work_h, perception.neurons, fps=fps))
     shape = neurons.GetOutputPort("mst").Allocate().get_value().shape
     history = builder.AddNamedSystem("motion_history", MotionHistoryImage(shape, fps, perception.mhi_duration))
     builder.Connect(image_port, segmenter.GetInputPort("image"))
@@ -78,11 +85,25 @@ def add_perception(builder: DiagramBuilder, image_port, width: int, height: int,
 def _add_source_and_perception(builder: DiagramBuilder, source, perception: PerceptionConfig | None):
     """The frame source's system and the perception stages after it (the tracker made for this source)."""
     perception = perception or PerceptionConfig()
+    view = working_view(source, perception)
     image_port = source.add_to(builder)
     width, height = source.size
     stages = add_perception(builder, image_port, width, height, source.fps, perception,
-                            perception.make_tracker(source.name))
+                            perception.make_tracker(source.name), view)
     return image_port, stages
+
+
+def working_view(source, perception: PerceptionConfig | None = None) -> WorkingView:
+    """The working view (gest_drake.core.view.choose_view) the perception chain uses for ``source``: from
+    its first frame when the source can show one (``first_frame()``: files and arrays), with a face search
+    only when the tracker's settings expect a face (``hand.face_prior`` and ``hand.face_detector``)."""
+    perception = perception or PerceptionConfig()
+    first = getattr(source, "first_frame", None)
+    frame = first() if first is not None else None
+    config = perception.view
+    if not (perception.hand.face_prior and perception.hand.face_detector) and config.use_face:
+        config = dataclasses.replace(config, use_face=False)
+    return choose_view(frame, *source.size, config)
 
 
 def build_perception_diagram(source, perception: PerceptionConfig | None = None,
@@ -95,7 +116,7 @@ def build_perception_diagram(source, perception: PerceptionConfig | None = None,
         perception: the perception settings and tracker (default: PerceptionConfig(): SSGA-1, skin).
         seed: the tracker's seed, in place of ``perception.seed``.
 
-    Exported output ports: image, hand_state (4), hand_mask, theta (6), v1_mt, mst, history,
+    Exported output ports: image, hand_state (4), hand_mask, body (5), theta (6), v1_mt, mst, history,
     histogram (36).
     """
     source = as_frame_source(source)
@@ -143,9 +164,11 @@ def record_frames(diagram, fps: float, count: int, readers: dict, progress: bool
 
 def perception_readers(diagram, keep_mst: bool = False) -> dict:
     """Readers (for :func:`record_frames`) of the exported perception ports of ``diagram``."""
-    ports = {name: diagram.GetOutputPort(name) for name in ("hand_state", "theta", "histogram", "mst", "v1_mt")}
+    ports = {name: diagram.GetOutputPort(name) for name in ("hand_state", "body", "theta", "histogram", "mst",
+                                                            "v1_mt")}
     readers = {
         "hand_state": lambda context: ports["hand_state"].Eval(context),
+        "body": lambda context: ports["body"].Eval(context),
         "theta": lambda context: ports["theta"].Eval(context),
         "histogram": lambda context: ports["histogram"].Eval(context),
         "direction": lambda context: direction_distribution(ports["v1_mt"].Eval(context)),
@@ -162,6 +185,8 @@ def observation_from_records(records: dict, fps: float, image_size: tuple[int, i
                   theta=records["theta"].reshape(-1, 6), histogram=records["histogram"].reshape(-1, 36),
                   direction=records["direction"].reshape(-1, 12), fps=np.float64(fps),
                   image_size=np.array(image_size))
+    if "body" in records:
+        result["body"] = records["body"].reshape(-1, 5)
     if "mst" in records:
         result["mst"] = records["mst"]
     return result
@@ -171,7 +196,7 @@ def run_perception(perception: PerceptionDiagram, keep_mst: bool = False, progre
     """Simulates the perception diagram over the whole video, reading every output once per frame.
 
     Returns arrays per frame (T = number of frames): found (T), centroid (T x 2, image frame), area (T),
-    theta (T x 6), histogram (T x 36), direction (T x 12, the V1/MT direction distribution,
+    body (T x 5: the person's face, gest_drake.systems.perception.HandSegmenter), theta (T x 6), histogram (T x 36), direction (T x 12, the V1/MT direction distribution,
     gest_drake.core.features.direction_distribution), and with ``keep_mst`` the MST population
     (T x 3 x 12 x N); plus fps and image_size [width, height].
     """

@@ -128,10 +128,13 @@ def _figures(errors: np.ndarray, on_face: int) -> TrackerFigures:
 
 
 def default_segmenter(frames: np.ndarray) -> list:
-    """Today's tracker on a clip: ``segment_video`` with the default configuration, seed 0."""
+    """The tracker as the perception chain runs it on a clip: ``segment_video`` with the default
+    configuration, seed 0, on the clip's working view (gest_drake.core.view.choose_view of its first frame:
+    inside the black bars, scaled by the face), observations in the input frame."""
     from gest_drake.core.hand import segment_video
+    from gest_drake.core.view import choose_view
 
-    return segment_video(frames, seed=0)
+    return segment_video(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]))
 
 
 def track_clips(clips: list[str], segment: Callable[[np.ndarray], list] = default_segmenter,

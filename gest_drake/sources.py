@@ -12,7 +12,8 @@ gest_drake.diagrams.build_perception_diagram and build_imitation_diagram take an
 - :class:`LiveCamera`: a camera (``cv2.VideoCapture(index)``): the newest frame at each frame period,
   frames dropped rather than falling behind; no frame count.
 
-What every source tells: ``name``, ``fps``, ``num_frames`` (None when not known: a live camera),
+Files, arrays and live cameras also show their first frame (``first_frame()``, optional): the perception
+chain chooses its working view from it (gest_drake.core.view). What every source tells: ``name``, ``fps``, ``num_frames`` (None when not known: a live camera),
 ``size`` (width, height), ``intrinsics`` (the 3 x 3 camera matrix K, None when not known) and
 ``camera_pose`` (X_WC, a RigidTransform in the demonstrator's world, None when not known; imitation then
 assumes the nominal demonstrator camera). A new source needs these and ``add_to``.
@@ -86,6 +87,10 @@ class _Recorded:
         self._used = True
         system = builder.AddNamedSystem("video_source", VideoSource(reader, self.fps, name=self.name))
         return system.GetOutputPort("image")
+
+    def first_frame(self) -> np.ndarray:
+        """Frame 0 (H x W x 3 uint8 RGB): what the perception chain chooses its working view from."""
+        return self._reader.frame(0)
 
 
 class VideoFile(_Recorded):
@@ -279,11 +284,16 @@ class LiveCamera:
         self.fps = float(fps) if fps else (declared if np.isfinite(declared) and 1.0 <= declared <= 240.0 else 30.0)
         self.size = (int(first.shape[1]), int(first.shape[0]))
         self.frames = NewestFrame(device, first, self.name)
+        self._first = self.frames._newest[1]
         try:
             check_colour_frames(self.frames._newest[1][None], self.name)
         except GestDrakeError:
             self.frames.close()
             raise
+
+    def first_frame(self) -> np.ndarray:
+        """The first frame the camera delivered (H x W x 3 uint8 RGB)."""
+        return self._first
 
     def add_to(self, builder):
         from gest_drake.systems.video_source import LiveCameraSource

@@ -141,13 +141,17 @@ def test_skin_calibration_learns_over_exposure_from_the_face():
 @pytest.mark.skipif(not (REAL / "2m_Clear" / "clip_0.avi").is_file(), reason=real_data_missing("dynamic-gestures"))
 def test_perception_diagram_tracks_as_the_tracker_does():
     """The perception diagram hands SSGA-1 the skin model explicitly (PerceptionConfig's colour "skin"); the
-    face still calibrates it, so the diagram's hand is the tracker's own, frame for frame."""
+    face still calibrates it, so the diagram's hand is the tracker's own, frame for frame (on the clip's
+    working view: the picture inside the pillarbox)."""
     from gest_drake.core.hand import segment_video
+    from gest_drake.core.view import choose_view
     from gest_drake.observe import observe_frames
 
     frames = read_video(REAL / "2m_Clear" / "clip_0.avi")[:40]
     observed = observe_frames(frames, 20.0)
-    direct = segment_video(frames)
+    view = choose_view(frames[0], 320, 180)
+    assert view.box == (0, 180, 40, 280)
+    direct = segment_video(frames, view=view)
     found = np.asarray(observed["found"], bool)
     assert found.tolist() == [o.found for o in direct]
     np.testing.assert_allclose(np.asarray(observed["centroid"])[found], np.array([o.centroid for o in direct])[found])

@@ -108,7 +108,7 @@ def test_histogram_equals_brute_force_mean():
 
 
 def test_bad_input():
-    for duration in (0, -1, 2.5, True, "5", None):
+    for duration in (0, -1, -2.5, float("inf"), float("nan"), True, "5", None):
         with pytest.raises(ValueError, match="duration"):
             MotionHistory(duration)
         with pytest.raises(ValueError, match="duration"):
@@ -137,3 +137,17 @@ def test_empty_input_gives_zeros():
     assert np.all(histogram(np.zeros((3, 12, 8))) == 0)
     h = mhi_step(np.zeros((3, 12, 8)), np.zeros((3, 12, 8)), 5)
     assert np.all(h == 0) and np.all(np.isfinite(h))
+
+
+def test_fractional_memory_and_frames_of_memory():
+    from gest_drake.core.mhi import frames_of_memory
+
+    # 5 frames at 30 fps is 1/6 s: 10 frames at 60 fps, 2.5 at 15 fps, exactly 5 at 30
+    assert frames_of_memory(5, 30.0) == 5 and frames_of_memory(5, 60.0) == 10.0
+    assert frames_of_memory(5, 15.0) == 2.5
+    h = mhi_step(np.zeros(2), np.array([1.0, 0.5]), 2.5)
+    h = mhi_step(h, np.zeros(2), 2.5)
+    np.testing.assert_allclose(h, [0.6, 0.1])
+    for fps in (0, -1, float("nan"), None):
+        with pytest.raises(ValueError, match="fps"):
+            frames_of_memory(5, fps)

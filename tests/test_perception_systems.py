@@ -27,12 +27,13 @@ def textured(seed=0):
 
 def test_hand_segmenter_ports_and_feedthrough():
     segmenter = HandSegmenter(W, H, fps=30.0)
-    assert segmenter.num_input_ports() == 1 and segmenter.num_output_ports() == 3
-    assert segmenter.GetOutputPort("hand_state").size() == 4
+    assert segmenter.num_input_ports() == 1 and segmenter.num_output_ports() == 4
+    assert segmenter.GetOutputPort("hand_state").size() == 4 and segmenter.GetOutputPort("body").size() == 5
     for index in range(segmenter.num_output_ports()):
         assert not segmenter.HasDirectFeedthrough(0, index)  # outputs reflect the state: the last frame taken
     context = segmenter.CreateDefaultContext()
     np.testing.assert_array_equal(segmenter.GetOutputPort("hand_state").Eval(context), np.zeros(4))
+    np.testing.assert_array_equal(segmenter.GetOutputPort("body").Eval(context), np.zeros(5))
 
 
 def test_hand_segmenter_reports_nothing_on_a_frame_without_a_hand():
@@ -94,6 +95,43 @@ def test_motion_history_system_steps_like_the_core():
     expected = mhi_step(np.zeros(shape), response, 5)
     np.testing.assert_array_equal(system.GetOutputPort("history").Eval(context), expected)
     np.testing.assert_array_equal(system.GetOutputPort("histogram").Eval(context), histogram(expected))
+
+
+@pytest.mark.parametrize("fps, frames_kept", [(30.0, 5), (60.0, 10), (15.0, 3)])
+def test_motion_history_memory_is_a_time_not_a_frame_count(fps, frames_kept):
+    # 5 frames at 30 fps = 1/6 s: a single full pulse is remembered for 1/6 s at any frame rate (at 15 fps:
+    # 2.5 frames, so h = 1, 0.6, 0.2 on 3 frames and 0 from the 4th)
+    system = MotionHistoryImage((3, 12, 2), fps=fps, duration=5)
+    context = system.CreateDefaultContext()
+    simulator = Simulator(system, context)
+    pulse = np.ones((3, 12, 2))
+    port = system.GetInputPort("mst")
+    kept = []
+    for k in range(14):
+        port.FixValue(context, AbstractValue.Make(pulse if k == 0 else np.zeros_like(pulse)))
+        simulator.AdvanceTo((k + 0.5) / fps)
+        kept.append(float(system.GetOutputPort("history").Eval(context)[0, 0, 0]))
+    assert sum(value > 0 for value in kept) == frames_kept
+    assert kept[0] == 1.0 and kept[1] == pytest.approx(1 - 30.0 / (5 * fps))
+
+
+def test_tuned_neurons_tune_speeds_per_second():
+    # the same motion filmed at 15 and at 60 fps moves 4 times more pixels per frame at 15 fps: the
+    # responses are the same, and equal the core's at 30 fps on the per-30-fps flow
+    mask = np.zeros((H, W), bool)
+    mask[10:40, 10:50] = True
+    per_30fps = affine_flow_field([0.5, 0.1, 0, 1.5, 0, -0.1], H, W)
+    responses = []
+    for fps in (15.0, 60.0):
+        system = TunedNeurons(W, H, fps=fps)
+        context = system.CreateDefaultContext()
+        u, v = (component * 30.0 / fps for component in per_30fps)
+        system.GetInputPort("flow_field").FixValue(context, AbstractValue.Make(FlowField(u, v, mask)))
+        responses.append(system.GetOutputPort("v1_mt").Eval(context))
+    expected = neuron_responses(*per_30fps, mask, TunedNeurons(W, H).fields).v1_mt
+    assert expected.max() > 0.5
+    np.testing.assert_allclose(responses[0], expected, atol=1e-12)
+    np.testing.assert_allclose(responses[1], expected, atol=1e-12)
 
 
 @pytest.fixture(scope="module")

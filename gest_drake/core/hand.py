@@ -847,12 +847,20 @@ def _median_uint8(values: np.ndarray) -> float:
 
 
 def segment_video(frames, config: HandConfig | None = None, seed: int = 0,
-                  colour: ColourModel | None = None) -> list[HandObservation]:
-    """Runs a :class:`HandTracker` over frames (T x H x W x 3 uint8 RGB); one observation per frame."""
+                  colour: ColourModel | None = None, view=None) -> list[HandObservation]:
+    """Runs a :class:`HandTracker` over frames (T x H x W x 3 uint8 RGB); one observation per frame.
+
+    With ``view`` (a gest_drake.core.view.WorkingView, e.g. ``choose_view(frames[0], W, H)``) the tracker
+    runs on the working frames, as the perception diagram's segmenter does, and each observation is mapped
+    back to the input frame (centroid in the input image frame, area in input px, input-sized mask)."""
     tracker = HandTracker(config, colour, seed)
     state = tracker.initial_state()
     out = []
     for frame in frames:
-        obs, state = tracker.step(frame, state)
+        obs, state = tracker.step(frame if view is None else view.working_rgb(frame), state)
+        if view is not None and not view.identity:
+            obs = (HandObservation(True, view.point_to_input(obs.centroid), int(round(view.area_to_input(obs.area))),
+                                   view.mask_to_input(obs.mask)) if obs.found
+                   else HandObservation.not_found(view.input_size[1], view.input_size[0]))
         out.append(obs)
     return out

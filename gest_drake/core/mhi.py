@@ -39,14 +39,28 @@ from gest_drake.errors import InvalidArgument
 
 # Seed 000, sec. 2.2.2: "The memory used in the imitation was of 5 video segments".
 PAPER_DURATION = 5
+# The memory is defined per second: PAPER_DURATION frames at this rate (the synthetic default dataset's, so
+# the paper's 5 frames hold there), i.e. 1/6 s; a video at fps f keeps it for 5 f / 30 frames.
+REFERENCE_FPS = 30.0
 # Rounding residue of repeated 1/d subtraction below which history is exactly 0 (see module doc).
 _ZERO_TOLERANCE = 1e-9
 
 
-def _check_duration(duration) -> int:
-    if isinstance(duration, bool) or not isinstance(duration, numbers.Integral) or duration < 1:
-        raise InvalidArgument("duration", f"must be an integer number of frames >= 1, not {duration!r}")
-    return int(duration)
+def _check_duration(duration) -> float:
+    if isinstance(duration, bool) or not isinstance(duration, numbers.Real) or not 0 < duration < np.inf:
+        raise InvalidArgument("duration", f"must be a positive number of frames, not {duration!r}")
+    return duration
+
+
+def frames_of_memory(duration, fps: float, reference_fps: float = REFERENCE_FPS) -> float:
+    """The MHI memory in frames of a video at ``fps`` for a memory of ``duration`` frames at ``reference_fps``
+    (the same time span): ``duration * fps / reference_fps``; exactly ``duration`` at the reference rate."""
+    duration = _check_duration(duration)
+    if not (isinstance(fps, numbers.Real) and 0 < fps < np.inf):
+        raise InvalidArgument("fps", f"must be a positive frame rate, not {fps!r}")
+    if not (isinstance(reference_fps, numbers.Real) and 0 < reference_fps < np.inf):
+        raise InvalidArgument("reference_fps", f"must be a positive frame rate, not {reference_fps!r}")
+    return duration if fps == reference_fps else float(duration) * float(fps) / float(reference_fps)
 
 
 def _check_finite(array, name: str) -> np.ndarray:
@@ -62,7 +76,8 @@ def mhi_step(history: np.ndarray, response: np.ndarray, duration: int = PAPER_DU
     Args:
         history: the previous history (any shape), values in [0, 1]; zeros before the first frame.
         response: this frame's responses, same shape, finite (clipped to [0, 1]).
-        duration: memory in frames, an integer >= 1 (seed 000: 5).
+        duration: memory in frames, positive (seed 000: 5; fractional for a per-second memory,
+            :func:`frames_of_memory`).
 
     Returns:
         The new history, float64, same shape, in [0, 1] (see the module doc for exact semantics).
@@ -82,7 +97,7 @@ class MotionHistory:
     :func:`mhi_step`).
 
     Args:
-        duration: memory in frames, an integer >= 1 (seed 000: 5).
+        duration: memory in frames, positive (seed 000: 5).
     """
 
     def __init__(self, duration: int = PAPER_DURATION):

@@ -44,7 +44,8 @@ REFERENCE_HEIGHT = 120
 class NeuronConfig:
     """Receptive fields and Eq. 3 tuning of the V1/MT and MST neurons.
 
-    Units: lengths in pixels, speeds in pixels per frame, angles in degrees (image frame, see module doc).
+    Units: lengths in pixels, speeds in pixels per frame at reference_fps (per second, see below), angles in
+    degrees (image frame, see module doc).
     Eq. 3 of seed 000 divides by sigma, not by 2 sigma^2, so ``sigma_speed`` is in (px/frame)^2 and
     ``sigma_angle`` in deg^2: ``G = exp(-(I_s - s_k)^2 / sigma_speed) * exp(-(dtheta)^2 / sigma_angle)``,
     with dtheta wrapped to [-180, 180). (A textbook Gaussian of standard deviation sd has sigma = 2 sd^2.)
@@ -88,6 +89,12 @@ class NeuronConfig:
     # a translation has g = 0.
     mst_gate_low: float = 0.05
     mst_gate_high: float = 0.2
+    # The frame rate the per-frame speeds above are given at (ours): the tuning is per second, so speeds
+    # are (1, 3, 5) px per 1/30 s = (30, 90, 150) px/s (sigma_speed, min_speed_px_per_frame likewise), in
+    # the working frame's px (gest_drake.core.view). The Drake system (gest_drake.systems.perception.
+    # TunedNeurons) scales a video's flow by fps / reference_fps (px per 1/30 s) before the tuning; at 30 fps (the
+    # synthetic default dataset's rate) nothing changes.
+    reference_fps: float = 30.0
 
     def __post_init__(self):
         if not self.rf_radius_px > 0:
@@ -106,6 +113,8 @@ class NeuronConfig:
             raise InvalidArgument("min_speed_px_per_frame", "must be non-negative")
         if not 0 <= self.mst_gate_low < self.mst_gate_high:
             raise InvalidArgument("mst_gate_low", "must satisfy 0 <= mst_gate_low < mst_gate_high")
+        if not 0 < self.reference_fps < np.inf:
+            raise InvalidArgument("reference_fps", f"must be a positive frame rate, not {self.reference_fps}")
 
     @property
     def directions_deg(self) -> np.ndarray:

@@ -23,6 +23,7 @@ from gest_drake.core.flow import FlowConfig
 from gest_drake.core.hand import ColourModel, HandConfig
 from gest_drake.core.mhi import PAPER_DURATION
 from gest_drake.core.neurons import NeuronConfig
+from gest_drake.core.view import ViewConfig
 from gest_drake.errors import GestDrakeError, InvalidArgument
 
 COLOUR_MODELS: dict[str, Callable[[], ColourModel]] = {"skin": ColourModel.skin, "glove": ColourModel.glove}
@@ -55,7 +56,10 @@ class PerceptionConfig:
             (used as it is).
         flow: the affine flow's settings (gest_drake.core.flow.FlowConfig).
         neurons: receptive fields and tuning (gest_drake.core.neurons.NeuronConfig).
-        mhi_duration: the motion history's memory, frames (seed 000: 5).
+        mhi_duration: the motion history's memory, frames at 30 fps (seed 000: 5, i.e. 1/6 s; a video at
+            fps f keeps it for mhi_duration * f / 30 frames, gest_drake.core.mhi.frames_of_memory).
+        view: how the working view is chosen (gest_drake.core.view.ViewConfig: black bars, the person's
+            scale, the largest working height).
         seed: the tracker's seed.
         tracker: ``(config, source_name) -> Tracker``; None: SSGA-1 (:func:`ssga1_tracker`).
     """
@@ -67,6 +71,7 @@ class PerceptionConfig:
     mhi_duration: int = PAPER_DURATION
     seed: int = 0
     tracker: Callable | None = None
+    view: ViewConfig = field(default_factory=ViewConfig)
 
     def __post_init__(self):
         if isinstance(self.colour, str) and self.colour not in COLOUR_MODELS:
@@ -100,7 +105,7 @@ class PerceptionConfig:
         defaults, the MHI memory and the tracker's name (a custom tracker is recorded, not restored)."""
         out = dict(colour=self.colour_name, mhi_duration=self.mhi_duration,
                    tracker="ssga1" if self.tracker is None else _qualified_name(self.tracker))
-        for key, value in (("hand", self.hand), ("flow", self.flow), ("neurons", self.neurons)):
+        for key, value in (("hand", self.hand), ("flow", self.flow), ("neurons", self.neurons), ("view", self.view)):
             changed = _changed_fields(value)
             if changed:
                 out[key] = changed
@@ -120,7 +125,7 @@ class PerceptionConfig:
             raise GestDrakeError(f"{where}: colour model {colour!r} cannot be restored (known: "
                                  f"{', '.join(COLOUR_MODELS)}); pass the colour model explicitly")
         parts = {}
-        for key, kind in (("hand", HandConfig), ("flow", FlowConfig), ("neurons", NeuronConfig)):
+        for key, kind in (("hand", HandConfig), ("flow", FlowConfig), ("neurons", NeuronConfig), ("view", ViewConfig)):
             parts[key] = _restored(kind, data.get(key, {}), f"{where}: {key}")
         try:
             return cls(colour=colour, mhi_duration=int(data.get("mhi_duration", PAPER_DURATION)), **parts)

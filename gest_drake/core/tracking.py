@@ -64,6 +64,17 @@ class SSGA1Tracker:
     def step(self, frame_rgb: np.ndarray, state) -> tuple[HandObservation, Any]:
         return self.tracker.step(frame_rgb, state)
 
+    @staticmethod
+    def person(state):
+        """The person's face (gest_drake.core.face.FaceBox, pixel coordinates of the frames given) after the
+        frames so far, or None: optional, the segmenter's ``body`` output reads it."""
+        return state.face
+
+    @staticmethod
+    def grey(state) -> np.ndarray | None:
+        """The grey image of the last frame stepped (optional: saves the segmenter converting it again)."""
+        return state.previous_grey
+
 
 def observation_of_mask(mask: np.ndarray) -> HandObservation:
     """A HandObservation of a known hand mask: found when it has a pixel, centroid in the image frame."""

@@ -1,5 +1,10 @@
 """The perception stages as thin Drake LeafSystems over the numpy cores.
 
+Working view (gest_drake.core.view.WorkingView): the segmenter looks at each input frame inside its black
+bars and at the working resolution chosen for the video (the input itself at the synthetic default); the
+flow and the neurons work on those working frames. Every vector output is in the INPUT image frame (x right,
+y up, origin at the input image's centre, input px): hand_state, body and theta; hand_mask is input-sized.
+
 Timing (gest_drake.systems.timing): frame k is on the ``image`` input from t_k = k / fps.
 
 - :class:`HandSegmenter` takes it at t_k + 0.1 / fps (a periodic unrestricted update) and keeps, in its
@@ -23,8 +28,10 @@ from pydrake.systems.sensors import ImageRgba8U
 from gest_drake.core import flow as flow_core
 from gest_drake.core import mhi as mhi_core
 from gest_drake.core import neurons as neuron_core
+from gest_drake.core.camera import pixel_to_image
 from gest_drake.core.hand import ColourModel, HandConfig, HandObservation
 from gest_drake.core.tracking import SSGA1Tracker, Tracker, grey_frame
+from gest_drake.core.view import WorkingView
 from gest_drake.systems.timing import HISTORY_OFFSET, SEGMENT_OFFSET
 
 
@@ -80,28 +87,43 @@ class _SegmenterMemory:
 
 class HandSegmenter(LeafSystem):
     """Hand tracking on each frame through a tracker (gest_drake.core.tracking.Tracker; SSGA-1 with an
-    HSV colour model by default, seed 001 section 2.1).
+    HSV colour model by default, seed 001 section 2.1), on the working view of the input frames.
 
-    Input port ``image`` (ImageRgba8U, RGB camera frame). Output ports, all reflecting the last frame
-    taken (frame k from t_k + 0.1 / fps), no direct feedthrough:
-        hand_state (4): [found (0/1), centroid x, centroid y (image frame, px), area (px)]; zeros when
-            no hand is found.
-        hand_mask (H x W bool ndarray).
-        segmented_frames (:class:`SegmentedFrames`): the last two grey frames and masks, for the flow.
+    Input port ``image`` (ImageRgba8U, RGB camera frame, input size). Output ports, all reflecting the last
+    frame taken (frame k from t_k + 0.1 / fps), no direct feedthrough:
+        hand_state (4): [found (0/1), centroid x, centroid y (input image frame, px), area (input px)];
+            zeros when no hand is found.
+        hand_mask (input H x W bool ndarray).
+        body (5): [found (0/1), face centre x, y (input image frame, px), face width, height (input px)]:
+            the person's face as the tracker knows it at frame k (its last detection); zeros while none
+            is known or when the tracker reports no face (a tracker reports one through an optional
+            ``person(state)`` returning a gest_drake.core.face.FaceBox in the frame it was given).
+        segmented_frames (:class:`SegmentedFrames`): the last two grey frames and masks at the WORKING size,
+            for the flow.
 
     Args:
-        width, height, fps: the frames' size and rate.
+        width, height, fps: the input frames' size and rate.
         config, colour, seed: SSGA-1's settings, when ``tracker`` is None.
         tracker: the tracker (anything with ``initial_state()`` and ``step(frame_rgb, state)``).
+        view: the working view (default: the input itself).
     """
 
     def __init__(self, width: int, height: int, fps: float, config: HandConfig | None = None,
-                 colour: ColourModel | None = None, seed: int = 0, tracker: Tracker | None = None):
+                 colour: ColourModel | None = None, seed: int = 0, tracker: Tracker | None = None,
+                 view: WorkingView | None = None):
         super().__init__()
         self._size = (int(width), int(height))
+        self._view = view if view is not None else WorkingView.of_input(width, height)
+        if self._view.input_size != self._size:
+            raise ValueError(f"hand_segmenter: the working view is of {self._view.input_size} frames, "
+                             f"not {self._size}")
         self._tracker = tracker if tracker is not None else SSGA1Tracker(config, colour, seed)
-        self._not_found = HandObservation.not_found(height, width)
+        self._person = getattr(self._tracker, "person", None)
+        self._grey = getattr(self._tracker, "grey", None)
+        work_w, work_h = self._view.size
+        self._not_found = HandObservation.not_found(work_h, work_w)
         empty = self._not_found.mask
+        self._empty_input = np.zeros((int(height), int(width)), bool)
         start = _Taken(self._tracker.initial_state(), None, None, 0)
         initial = _SegmenterMemory(start, start)
         self._image = self.DeclareAbstractInputPort("image", AbstractValue.Make(ImageRgba8U(width, height)))
@@ -109,8 +131,9 @@ class HandSegmenter(LeafSystem):
         state_only = {self.abstract_state_ticket(self._memory)}
         self.DeclareVectorOutputPort("hand_state", BasicVector(4), self._calc_hand_state,
                                      prerequisites_of_calc=state_only)
-        self.DeclareAbstractOutputPort("hand_mask", lambda: AbstractValue.Make(empty), self._calc_mask,
+        self.DeclareAbstractOutputPort("hand_mask", lambda: AbstractValue.Make(self._empty_input), self._calc_mask,
                                        prerequisites_of_calc=state_only)
+        self.DeclareVectorOutputPort("body", BasicVector(5), self._calc_body, prerequisites_of_calc=state_only)
         self.DeclareAbstractOutputPort("segmented_frames",
                                        lambda: AbstractValue.Make(SegmentedFrames(None, None, empty, empty, 0)),
                                        self._calc_frames, prerequisites_of_calc=state_only)
@@ -120,6 +143,10 @@ class HandSegmenter(LeafSystem):
     def tracker(self) -> Tracker:
         return self._tracker
 
+    @property
+    def view(self) -> WorkingView:
+        return self._view
+
     def _segment(self, context, state) -> None:
         image = self._image.Eval(context)
         if (image.width(), image.height()) != self._size:
@@ -127,25 +154,41 @@ class HandSegmenter(LeafSystem):
                              f"got {image.width()}x{image.height()}")
         memory = context.get_abstract_state(self._memory).get_value()
         current = memory.current
-        rgb = image.data[:, :, :3]
+        rgb = self._view.working_rgb(image.data)
         observation, tracker = self._tracker.step(rgb, current.tracker)
-        taken = _Taken(tracker, observation, grey_frame(rgb), current.count + 1)
+        grey = self._grey(tracker) if self._grey is not None else None
+        taken = _Taken(tracker, observation, grey if grey is not None else grey_frame(rgb), current.count + 1)
         state.get_mutable_abstract_state(self._memory).set_value(
             _SegmenterMemory(current, taken))
 
     def _observation_of(self, taken: _Taken) -> HandObservation:
         return taken.observation if taken.observation is not None else self._not_found
 
-    def _observation(self, context) -> HandObservation:
-        return self._observation_of(context.get_abstract_state(self._memory).get_value().current)
+    def _current(self, context) -> _Taken:
+        return context.get_abstract_state(self._memory).get_value().current
 
     def _calc_hand_state(self, context, output) -> None:
-        o = self._observation(context)
-        output.SetFromVector([float(o.found), o.centroid[0], o.centroid[1], float(o.area)] if o.found
-                             else np.zeros(4))
+        o = self._observation_of(self._current(context))
+        if not o.found:
+            output.SetFromVector(np.zeros(4))
+            return
+        x, y = self._view.point_to_input(o.centroid)
+        output.SetFromVector([1.0, x, y, self._view.area_to_input(o.area)])
 
     def _calc_mask(self, context, output) -> None:
-        output.set_value(self._observation(context).mask)
+        output.set_value(self._view.mask_to_input(self._observation_of(self._current(context)).mask))
+
+    def _calc_body(self, context, output) -> None:
+        taken = self._current(context)
+        face = self._person(taken.tracker) if self._person is not None and taken.count else None
+        if face is None:
+            output.SetFromVector(np.zeros(5))
+            return
+        column, row = face.centre
+        work_w, work_h = self._view.size
+        x, y = self._view.point_to_input(pixel_to_image(column, row, work_w, work_h))
+        width, height = self._view.length_to_input(face.width, face.height)
+        output.SetFromVector([1.0, x, y, width, height])
 
     def _calc_frames(self, context, output) -> None:
         memory = context.get_abstract_state(self._memory).get_value()
@@ -155,41 +198,56 @@ class HandSegmenter(LeafSystem):
 
 
 class AffineFlow(LeafSystem):
-    """Affine optical flow of the hand pixels (seed 000, Eq. 1-2).
+    """Affine optical flow of the hand pixels (seed 000, Eq. 1-2), on the working frames.
 
-    Input port ``segmented_frames`` (:class:`SegmentedFrames`). Output ports (direct feedthrough; the
-    motion from frame k-1 to frame k):
-        theta (6): [v0, vx, vy, u0, ux, uy], image frame, px/frame; zeros when the hand was not found in
-            frame k-1 or the estimate is degenerate (never NaN).
-        flow_field (:class:`FlowField`): the flow theta implies, on frame k-1's hand pixels.
+    Input port ``segmented_frames`` (:class:`SegmentedFrames`, working size). Output ports (direct
+    feedthrough; the motion from frame k-1 to frame k):
+        theta (6): [v0, vx, vy, u0, ux, uy] in the INPUT image frame, input px/frame; zeros when the hand
+            was not found in frame k-1 or the estimate is degenerate (never NaN).
+        flow_field (:class:`FlowField`): the flow in the working frame (working px/frame), on frame k-1's
+            hand pixels (the neurons' input).
+
+    Args:
+        width, height: the WORKING frames' size (``view.size``).
+        config: the flow's settings.
+        view: the working view (default: the identity of ``width`` x ``height``).
     """
 
-    def __init__(self, width: int, height: int, config: flow_core.FlowConfig | None = None):
+    def __init__(self, width: int, height: int, config: flow_core.FlowConfig | None = None,
+                 view: WorkingView | None = None):
         super().__init__()
         self._size = (int(width), int(height))
+        self._view = view if view is not None else WorkingView.of_input(width, height)
+        if self._view.size != self._size:
+            raise ValueError(f"affine_flow: the working view's size is {self._view.size}, not {self._size}")
         self._config = config or flow_core.FlowConfig()
         empty = np.zeros((height, width), bool)
         self._frames = self.DeclareAbstractInputPort(
             "segmented_frames", AbstractValue.Make(SegmentedFrames(None, None, empty, empty, 0)))
         # Functions of the input alone: without this, Drake would also recompute them whenever time moves.
         input_only = {self._frames.ticket()}
-        self._theta_port = self.DeclareVectorOutputPort("theta", BasicVector(6), self._calc_theta,
-                                                        prerequisites_of_calc=input_only)
+        self._working_theta = self.DeclareCacheEntry(
+            "working theta", ValueProducer(lambda: AbstractValue.Make(np.zeros(6)), self._calc_working_theta),
+            input_only)
+        self.DeclareVectorOutputPort("theta", BasicVector(6), self._calc_theta,
+                                     prerequisites_of_calc={self._working_theta.ticket()})
         zeros = np.zeros((height, width))
         self.DeclareAbstractOutputPort("flow_field", lambda: AbstractValue.Make(FlowField(zeros, zeros, empty)),
                                        self._calc_field, prerequisites_of_calc=input_only)
 
-    def _theta(self, context) -> np.ndarray:
+    def _calc_working_theta(self, context, value) -> None:
         frames = self._frames.Eval(context)
         if frames.previous_grey is None or not frames.previous_mask.any():
-            return np.zeros(6)
-        return flow_core.affine_flow(frames.previous_grey, frames.grey, frames.previous_mask, self._config)
+            value.set_value(np.zeros(6))
+        else:
+            value.set_value(flow_core.affine_flow(frames.previous_grey, frames.grey, frames.previous_mask,
+                                                  self._config))
 
     def _calc_theta(self, context, output) -> None:
-        output.SetFromVector(self._theta(context))
+        output.SetFromVector(self._view.theta_to_input(self._working_theta.Eval(context)))
 
     def _calc_field(self, context, output) -> None:
-        theta = self._theta_port.Eval(context)
+        theta = self._working_theta.Eval(context)
         width, height = self._size
         u, v = flow_core.affine_flow_field(theta, height, width)
         output.set_value(FlowField(u, v, self._frames.Eval(context).previous_mask))
@@ -198,16 +256,23 @@ class AffineFlow(LeafSystem):
 class TunedNeurons(LeafSystem):
     """Gaussian-tuned V1/MT direction and MST pattern neurons over receptive fields (seed 000, Eq. 3).
 
-    Input port ``flow_field`` (:class:`FlowField`). Output ports (direct feedthrough, same frame as the
-    flow), arrays (3 speeds, 12 angles, N receptive fields) in [0, 1]:
+    Input port ``flow_field`` (:class:`FlowField`, working frame). The preferred speeds are per second:
+    with ``fps`` given, the flow (px/frame) is scaled by ``fps / config.reference_fps`` (px per reference frame) before the tuning,
+    so the same motion at 15 and at 60 fps gives the same responses (at 30 fps the factor is 1). Output
+    ports (direct feedthrough, same frame as the flow), arrays (3 speeds, 12 angles, N receptive fields)
+    in [0, 1]:
         v1_mt: direction channels (0 = +x, counterclockwise, 30 degrees apart).
         mst: pattern-angle channels (expansion 0, clockwise 90, contraction 180, counterclockwise 270).
     """
 
-    def __init__(self, width: int, height: int, config: neuron_core.NeuronConfig | None = None):
+    def __init__(self, width: int, height: int, config: neuron_core.NeuronConfig | None = None,
+                 fps: float | None = None):
         super().__init__()
         self.fields = neuron_core.ReceptiveFields(width, height, config)
         self._config = self.fields.config
+        # The tuning is per second (NeuronConfig.reference_fps): the flow, px per frame of this video, is
+        # scaled to px per reference frame. 1 at the reference rate (and when fps is not given).
+        self._speed_factor = 1.0 if fps is None else float(fps) / self._config.reference_fps
         empty = np.zeros((height, width), bool)
         zeros = np.zeros((height, width))
         silent = np.zeros((len(self._config.speeds), len(self._config.directions_deg), self.fields.count))
@@ -225,7 +290,10 @@ class TunedNeurons(LeafSystem):
 
     def _calc_responses(self, context, value) -> None:
         field = self._flow.Eval(context)
-        value.set_value(neuron_core.neuron_responses(field.u, field.v, field.mask, self.fields, self._config))
+        u, v = field.u, field.v
+        if self._speed_factor != 1.0:
+            u, v = u * self._speed_factor, v * self._speed_factor
+        value.set_value(neuron_core.neuron_responses(u, v, field.mask, self.fields, self._config))
 
     def _calc_v1_mt(self, context, output) -> None:
         output.set_value(self._responses.Eval(context).v1_mt)
@@ -238,16 +306,19 @@ class MotionHistoryImage(LeafSystem):
     """Motion history image of the MST channels and its Eq. 4 histogram (seed 000, section 2.2.2).
 
     Input port ``mst`` (3 x 12 x N responses). State: the history, a discrete state vector (the
-    flattened 3 x 12 x N array), updated at t_k + 0.2 / fps with mhi_step (memory ``duration`` frames).
+    flattened 3 x 12 x N array), updated at t_k + 0.2 / fps with mhi_step. The memory is per second:
+    ``duration`` frames at ``reference_fps`` (5 at 30 fps: 1/6 s, seed 000), i.e. ``duration * fps /
+    reference_fps`` frames of this video (fractional allowed).
     A discrete update, unlike an unrestricted one, leaves the segmenter's abstract state and everything
     computed from it (flow, neurons) valid in the cache, so they are not computed twice per frame.
     Output ports (state only, frame k from t_k + 0.2 / fps): ``history`` (3 x 12 x N ndarray) and
     ``histogram`` (36, speed-major: speed 0 angles 0..330, then speed 1, then speed 2).
     """
 
-    def __init__(self, shape: tuple[int, int, int], fps: float, duration: int = mhi_core.PAPER_DURATION):
+    def __init__(self, shape: tuple[int, int, int], fps: float, duration: float = mhi_core.PAPER_DURATION,
+                 reference_fps: float = mhi_core.REFERENCE_FPS):
         super().__init__()
-        self._duration = int(duration)
+        self._duration = mhi_core.frames_of_memory(duration, fps, reference_fps)
         self._shape = tuple(int(n) for n in shape)
         zeros = np.zeros(self._shape)
         self._mst = self.DeclareAbstractInputPort("mst", AbstractValue.Make(zeros))
