@@ -10,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from gest_drake.core.features import direction_distribution
+from gest_drake.core.opencv_threads import one_thread
 from gest_drake.core.perception import PerceptionConfig
 from gest_drake.core.presets import VISUOMOTOR, Mode, mode_of
 from gest_drake.core.view import WorkingView, choose_view
@@ -153,10 +154,11 @@ def record_frames(diagram, fps: float, count: int, readers: dict, progress: bool
         from gest_drake.progress import progress_bar
 
         frames = progress_bar(frames, desc=desc, unit="frame")
-    for k in frames:
-        simulator.AdvanceTo(frame_read_time(k, fps))
-        for name, read in readers.items():
-            values[name].append(np.array(read(context), copy=True))
+    with one_thread():  # the perception cores run OpenCV on one thread: set it once, not per call
+        for k in frames:
+            simulator.AdvanceTo(frame_read_time(k, fps))
+            for name, read in readers.items():
+                values[name].append(np.array(read(context), copy=True))
     out = {name: np.stack(value) if value else np.zeros((0,)) for name, value in values.items()}
     out.update({name: np.array(read(context), copy=True) for name, read in (final or {}).items()})
     return out

@@ -180,13 +180,15 @@ FACE_BOXES = {
 
 @functools.lru_cache(maxsize=None)
 def _real_observations(clip: str):
-    """The default tracker's observations of a real clip (computed once for the tests below), or None when
-    the clip is absent."""
+    """The default tracker's observations of a real clip as the perception chain makes them (on the clip's
+    working view: inside its pillarbox; computed once for the tests below), or None when the clip is absent."""
+    from gest_drake.core.view import choose_view
+
     path = REAL / f"{clip}.avi"
     if not path.is_file():
         return None
     frames = read_video(path)
-    return frames.shape, tuple(segment_video(frames))
+    return frames.shape, tuple(segment_video(frames, view=choose_view(frames[0], frames.shape[2], frames.shape[1])))
 
 
 def _real(clip: str):

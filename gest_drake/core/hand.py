@@ -60,7 +60,7 @@ import numpy as np
 from gest_drake.core.camera import pixel_to_image
 from gest_drake.core.colour import ColourModel, check_frame
 from gest_drake.core.face import FaceBox, FaceDetector
-from gest_drake.core.opencv_threads import single_threaded
+from gest_drake.core.opencv_threads import one_thread, single_threaded
 from gest_drake.errors import InvalidArgument
 
 N_RADII_GENES = 8
@@ -334,10 +334,20 @@ class HandTracker:
         self._geometries: dict[tuple[int, int], _Geometry] = {}
 
     # ----- state -----
-    def initial_state(self) -> TrackerState:
-        """The state before the first frame (population placed on the first frame)."""
+    def initial_state(self, face: FaceBox | None = None, face_searched: bool = False) -> TrackerState:
+        """The state before the first frame (population placed on the first frame).
+
+        Args:
+            face: the person's face on the first frame, found beforehand (pixel coordinates of the frames
+                this tracker is given; gest_drake.core.view.choose_view finds it): the first frame's face
+                search is then a cheap one near it (it still calibrates the skin model).
+            face_searched: the first frame was searched already and ``face`` is the result: with no face,
+                the first frame's search is skipped (the next one is due ``face_retry`` frames later).
+        """
         c = self.config
-        return TrackerState(np.zeros((c.population, CHROMOSOME_LENGTH)), np.full(c.population, -np.inf))
+        searched = 0 if (face_searched and face is None and self._face_detector is not None) else -1
+        return TrackerState(np.zeros((c.population, CHROMOSOME_LENGTH)), np.full(c.population, -np.inf),
+                            face=face if self._face_detector is not None else None, face_searched=searched)
 
     # ----- template geometry -----
     def _geometry(self, height: int, width: int) -> _Geometry:
@@ -854,13 +864,20 @@ def segment_video(frames, config: HandConfig | None = None, seed: int = 0,
     runs on the working frames, as the perception diagram's segmenter does, and each observation is mapped
     back to the input frame (centroid in the input image frame, area in input px, input-sized mask)."""
     tracker = HandTracker(config, colour, seed)
-    state = tracker.initial_state()
-    out = []
+    if view is not None and view.face_searched:  # as the segmenter does: the view's face search is handed over
+        state = tracker.initial_state(None if view.face is None else view.face_to_working(view.face), True)
+    else:
+        state = tracker.initial_state()
+    with one_thread():
+        return [obs for obs, _ in _stepped(tracker, frames, state, view)]
+
+
+def _stepped(tracker: "HandTracker", frames, state: TrackerState, view):
+    """(observation, state) per frame of :func:`segment_video`, observations in the input frame."""
     for frame in frames:
         obs, state = tracker.step(frame if view is None else view.working_rgb(frame), state)
         if view is not None and not view.identity:
             obs = (HandObservation(True, view.point_to_input(obs.centroid), int(round(view.area_to_input(obs.area))),
                                    view.mask_to_input(obs.mask)) if obs.found
                    else HandObservation.not_found(view.input_size[1], view.input_size[0]))
-        out.append(obs)
-    return out
+        yield obs, state

@@ -61,6 +61,12 @@ class SSGA1Tracker:
     def initial_state(self):
         return self.tracker.initial_state()
 
+    def initial_state_with_face(self, face, searched: bool):
+        """The state before the first frame when its face was looked for beforehand (optional; the segmenter
+        hands over what its working view found, so the first frame is not searched twice): ``face`` a
+        gest_drake.core.face.FaceBox in the tracker's frames' pixel coordinates, or None."""
+        return self.tracker.initial_state(face, searched)
+
     def step(self, frame_rgb: np.ndarray, state) -> tuple[HandObservation, Any]:
         return self.tracker.step(frame_rgb, state)
 

@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 
 from gest_drake.core.camera import image_to_pixel, pixel_to_image
+from gest_drake.core.face import FaceBox
 from gest_drake.errors import InvalidArgument
 
 
@@ -68,12 +69,17 @@ class WorkingView:
         box: (top, bottom, left, right) of the picture in the input, pixel rows / columns, end exclusive.
         size: (width, height) of the working frames (the box resized).
         face_height: input px of the face the scale was chosen from (0: none found).
+        face: that face (gest_drake.core.face.FaceBox, input pixel coordinates), or None.
+        face_searched: whether the first frame was searched for a face (then ``face`` is what was found):
+            the tracker need not search that frame again (gest_drake.core.hand.HandTracker.initial_state).
     """
 
     input_size: tuple[int, int]
     box: tuple[int, int, int, int]
     size: tuple[int, int]
     face_height: float = 0.0
+    face: FaceBox | None = None
+    face_searched: bool = False
 
     @classmethod
     def of_input(cls, width: int, height: int) -> "WorkingView":
@@ -110,10 +116,10 @@ class WorkingView:
                                   f"{self.input_size[0]} x {self.input_size[1]}")
         top, bottom, left, right = self.box
         picture = frame[top:bottom, left:right]
-        if picture.shape[2] == 4:
-            picture = cv2.cvtColor(picture, cv2.COLOR_RGBA2RGB)  # contiguous, and cheaper than a numpy copy
         if (right - left, bottom - top) != self.size:
-            return cv2.resize(picture, self.size, interpolation=cv2.INTER_AREA)
+            picture = _downscaled(picture, self.size)
+        if picture.shape[2] == 4:
+            return cv2.cvtColor(picture, cv2.COLOR_RGBA2RGB)  # contiguous, and cheaper than a numpy copy
         return np.ascontiguousarray(picture)
 
     # ----- working -> input -----
@@ -135,6 +141,12 @@ class WorkingView:
         """A box's width and height in working px to input px."""
         sx, sy = self.scale
         return float(width) / sx, float(height) / sy
+
+    def face_to_working(self, face: FaceBox) -> FaceBox:
+        """A face box in input pixel coordinates as a box in working pixel coordinates."""
+        sx, sy = self.scale
+        top, _, left, _ = self.box
+        return FaceBox((face.left - left) * sx, (face.top - top) * sy, face.width * sx, face.height * sy, face.weight)
 
     def area_to_input(self, area: float) -> float:
         sx, sy = self.scale
@@ -166,6 +178,21 @@ class WorkingView:
             out[top:bottom, left:right] = cv2.resize(mask.view(np.uint8), (right - left, bottom - top),
                                                      interpolation=cv2.INTER_NEAREST).view(bool)
         return out
+
+
+def _downscaled(picture: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """``picture`` resized to ``size`` (smaller): pixel-area averaging (cv2.INTER_AREA), exact block means
+    for an integer factor; for another factor, halvings by area averaging (OpenCV's fast path) while the
+    factor left is at most 1/2, then bilinear for the rest (a factor above 1/2: no aliasing to speak of).
+    The general INTER_AREA costs 15x more (1.4 ms from 640 x 480 to 250 x 188)."""
+    height, width = picture.shape[:2]
+    fx, fy = width / size[0], height / size[1]
+    if fx == fy and fx == int(fx):
+        return cv2.resize(picture, size, interpolation=cv2.INTER_AREA)
+    while width >= 2 * size[0] and height >= 2 * size[1]:
+        width, height = width // 2, height // 2
+        picture = cv2.resize(picture[:2 * height, :2 * width], (width, height), interpolation=cv2.INTER_AREA)
+    return cv2.resize(picture, size, interpolation=cv2.INTER_LINEAR)
 
 
 def content_box(frame: np.ndarray, bar_level: int = 24, min_bar_frac: float = 0.02) -> tuple[int, int, int, int]:
@@ -204,7 +231,7 @@ def choose_view(frame: np.ndarray | None, width: int, height: int, config: ViewC
     config = config or ViewConfig()
     width, height = int(width), int(height)
     box = (0, height, 0, width)
-    face_height = 0.0
+    face_height, face, searched = 0.0, None, False
     if frame is not None:
         frame = np.asarray(frame)
         if frame.shape[:2] != (height, width):
@@ -217,8 +244,11 @@ def choose_view(frame: np.ndarray | None, width: int, height: int, config: ViewC
 
                 detector = FaceDetector()
             top, bottom, left, right = box
-            face = detector.detect(np.ascontiguousarray(frame[top:bottom, left:right, :3]))
-            face_height = 0.0 if face is None else float(face.height)
+            found = detector.detect(np.ascontiguousarray(frame[top:bottom, left:right, :3]))
+            searched = True
+            if found is not None:
+                face = FaceBox(found.left + left, found.top + top, found.width, found.height, found.weight)
+                face_height = float(face.height)
     top, bottom, left, right = box
     picture_w, picture_h = right - left, bottom - top
     scale = min(1.0, config.face_target / face_height) if face_height > 0 else 1.0
@@ -228,7 +258,7 @@ def choose_view(frame: np.ndarray | None, width: int, height: int, config: ViewC
         size = (picture_w, picture_h)
     else:
         size = (max(int(round(picture_w * scale)), 1), max(int(round(picture_h * scale)), 1))
-    return WorkingView((width, height), box, size, face_height)
+    return WorkingView((width, height), box, size, face_height, face, searched)
 
 
 def video_body(body: np.ndarray) -> np.ndarray:

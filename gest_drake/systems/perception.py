@@ -124,7 +124,7 @@ class HandSegmenter(LeafSystem):
         self._not_found = HandObservation.not_found(work_h, work_w)
         empty = self._not_found.mask
         self._empty_input = np.zeros((int(height), int(width)), bool)
-        start = _Taken(self._tracker.initial_state(), None, None, 0)
+        start = _Taken(self._initial_tracker_state(), None, None, 0)
         initial = _SegmenterMemory(start, start)
         self._image = self.DeclareAbstractInputPort("image", AbstractValue.Make(ImageRgba8U(width, height)))
         self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
@@ -142,6 +142,15 @@ class HandSegmenter(LeafSystem):
     @property
     def tracker(self) -> Tracker:
         return self._tracker
+
+    def _initial_tracker_state(self):
+        """The tracker's initial state; given the face its working view found on the first frame (or that it
+        found none), when the tracker takes it (``initial_state_with_face``, optional)."""
+        with_face = getattr(self._tracker, "initial_state_with_face", None)
+        if with_face is None or not self._view.face_searched:
+            return self._tracker.initial_state()
+        face = self._view.face
+        return with_face(None if face is None else self._view.face_to_working(face), True)
 
     @property
     def view(self) -> WorkingView:
