@@ -135,7 +135,7 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
     from gest_drake.core import flow as flow_core
     from gest_drake.core import mhi as mhi_core
     from gest_drake.core import neurons as neuron_core
-    from gest_drake.core.opencv_threads import single_threaded
+    from gest_drake.core.opencv_threads import one_thread
     from gest_drake.core.perception import PerceptionConfig
     from gest_drake.diagrams import build_perception_diagram, run_perception
     from gest_drake.sources import FrameArray
@@ -149,10 +149,11 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
         tracker = perception.make_tracker()
         states = [tracker.initial_state()]
         observations = []
-        for frame in frames:
-            observation, state = tracker.step(frame, states[-1])
-            observations.append(observation)
-            states.append(state)
+        with one_thread():
+            for frame in frames:
+                observation, state = tracker.step(frame, states[-1])
+                observations.append(observation)
+                states.append(state)
         masks = [observation.mask for observation in observations]
         thetas = [flow_core.affine_flow(grey[k - 1], grey[k], masks[k - 1]) if k and masks[k - 1].any()
                   else np.zeros(6) for k in range(count)]
@@ -176,25 +177,33 @@ def bench_perception(sizes=((160, 120), (320, 240))) -> list[BenchRow]:
             run_perception(built)
 
         dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)
-        stage_ms = {
-            "hand_segmenter (SSGA-1)": _per_frame_ms(lambda k: tracker.step(frames[k], states[k]), count),
-            "affine_flow": _per_frame_ms(lambda k: flow_core.affine_flow(grey[k - 1], grey[k], masks[k - 1])
-                                         if k and masks[k - 1].any() else None, count),
-            "tuned_neurons": _per_frame_ms(neurons, count),
-            "motion_history + histogram": _per_frame_ms(
-                lambda k: mhi_core.histogram(mhi_core.mhi_step(histories[k], responses[k])), count),
+        # The cores run OpenCV on one thread; a loop over frames sets that once (one_thread), as the
+        # diagram's simulation does, rather than on every call (which costs more than a small core's work).
+        with one_thread():
+            stage_ms = {
+                "hand_segmenter (SSGA-1)": _per_frame_ms(lambda k: tracker.step(frames[k], states[k]), count),
+                "affine_flow": _per_frame_ms(lambda k: flow_core.affine_flow(grey[k - 1], grey[k], masks[k - 1])
+                                             if k and masks[k - 1].any() else None, count),
+                "tuned_neurons": _per_frame_ms(neurons, count),
+                "motion_history + histogram": _per_frame_ms(
+                    lambda k: mhi_core.histogram(mhi_core.mhi_step(histories[k], responses[k])), count),
+            }
+        stage_ms.update({
             "whole perception diagram (simulation)": 1000 * _best_of(simulation_only, 3) / count,
             "whole perception diagram (incl. building it)": 1000 * _best_of(whole_diagram, 3) / count,
             "OpenCV DIS flow (medium)": _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count),
-            # The perception cores run OpenCV on one thread (gest_drake.core.opencv_threads): DIS on one
-            # thread too, for a per-core comparison beside OpenCV's default above.
-            "OpenCV DIS flow (medium), one thread": _per_frame_ms(
-                single_threaded(lambda k: dis.calc(grey[k - 1], grey[k], None)), count),
             "OpenCV Farneback flow": _per_frame_ms(
                 lambda k: cv2.calcOpticalFlowFarneback(grey[k - 1], grey[k], None, 0.5, 3, 15, 3, 5, 1.2, 0),
                 count),
-        }
+        })
+        # The perception cores run OpenCV on one thread: DIS on one thread too, for a per-core comparison
+        # beside OpenCV's default above.
+        with one_thread():
+            stage_ms["OpenCV DIS flow (medium), one thread"] = _per_frame_ms(
+                lambda k: dis.calc(grey[k - 1], grey[k], None), count)
         rows += [BenchRow("perception", f"{what} {size}", value, "ms/frame") for what, value in stage_ms.items()]
+    rows.append(BenchRow("perception", "load average (1 min) at the end of the perception rows",
+                         os.getloadavg()[0], ""))
     return rows
 
 
@@ -238,9 +247,9 @@ def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REA
     size (:func:`upscaled_clip`). Without the clips each size's row says so (value NaN)."""
     import cv2
 
-    from gest_drake.core.opencv_threads import single_threaded
+    from gest_drake.core.opencv_threads import one_thread
     from gest_drake.core.perception import PerceptionConfig
-    from gest_drake.diagrams import build_perception_diagram, run_perception
+    from gest_drake.diagrams import build_perception_diagram, run_perception, working_view
     from gest_drake.realclips import real_data_dir
     from gest_drake.sources import FrameArray
     from gest_drake.video import read_video, video_fps
@@ -256,17 +265,25 @@ def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REA
         frames = upscaled_clip(original, width, height)
         grey = np.stack([cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY) for frame in frames])
         count, size = len(frames), f"{width}x{height} (real clip {clip} upscaled)"
-        built = build_perception_diagram(FrameArray(frames, fps), PerceptionConfig())
+        source = FrameArray(frames, fps)
+        view = working_view(source, PerceptionConfig())
+        built = build_perception_diagram(source, PerceptionConfig())
         diagram_ms = 1000 * _best_of(lambda: run_perception(built), 3) / count
         dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)
         dis_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count)
-        dis_one_ms = _per_frame_ms(single_threaded(lambda k: dis.calc(grey[k - 1], grey[k], None)), count)
-        rows += [BenchRow("perception", f"whole perception diagram (simulation) {size}", diagram_ms, "ms/frame"),
+        with one_thread():
+            dis_one_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count)
+        top, bottom, left, right = view.box
+        rows += [BenchRow("perception", f"working view of {size}: picture {right - left}x{bottom - top} at "
+                          f"{view.size[0]}x{view.size[1]} (face {view.face_height:.0f} px), scale",
+                          view.scale[1], "x"),
+                 BenchRow("perception", f"whole perception diagram (simulation) {size}", diagram_ms, "ms/frame"),
                  BenchRow("perception", f"OpenCV DIS flow (medium) {size}", dis_ms, "ms/frame"),
                  BenchRow("perception", f"OpenCV DIS flow (medium), one thread {size}", dis_one_ms, "ms/frame"),
                  BenchRow("perception", f"diagram / DIS (medium) {size}", diagram_ms / dis_ms, "x"),
                  BenchRow("perception", f"diagram / DIS (medium, one thread) {size}", diagram_ms / dis_one_ms, "x")]
         del frames, grey, built
+    rows.append(BenchRow("perception", "load average (1 min) at the end of the real-clip rows", os.getloadavg()[0], ""))
     return rows
 
 

@@ -181,3 +181,21 @@ def test_agrees_with_farneback_affine_fit() -> None:
     u_ours, v_ours = affine_flow_field(ours, H, W)
     u_peer, v_peer = affine_flow_field(peer, H, W)
     assert np.abs(u_ours - u_peer)[mask].max() < 0.25 and np.abs(v_ours - v_peer)[mask].max() < 0.25
+
+
+def test_flow_field_on_the_mask_box_equals_the_full_field_there():
+    from gest_drake.core.flow import affine_flow_field, affine_flow_field_on
+
+    theta = np.array([0.3, 0.01, -0.02, -0.7, 0.03, 0.005])
+    mask = np.zeros((40, 50), bool)
+    mask[5:20, 30:45] = True
+    mask[7, 31] = False
+    u, v = affine_flow_field_on(theta, mask)
+    full_u, full_v = affine_flow_field(theta, 40, 50)
+    np.testing.assert_array_equal(u[5:20, 30:45], full_u[5:20, 30:45])
+    np.testing.assert_array_equal(v[5:20, 30:45], full_v[5:20, 30:45])
+    outside = np.ones((40, 50), bool)
+    outside[5:20, 30:45] = False
+    assert not u[outside].any() and not v[outside].any()
+    empty_u, empty_v = affine_flow_field_on(theta, np.zeros((40, 50), bool))
+    assert not empty_u.any() and not empty_v.any()

@@ -64,7 +64,9 @@ def test_affine_flow_system_equals_the_core_and_is_zero_without_a_hand():
     assert theta[3] == pytest.approx(1.0, abs=0.05) and abs(theta[0]) < 0.05
     field = system.GetOutputPort("flow_field").Eval(context)
     u, v = affine_flow_field(theta, H, W)
-    np.testing.assert_array_equal(field.u, u)
+    np.testing.assert_array_equal(field.u[mask], u[mask])  # the field on the hand's box (zero outside it)
+    np.testing.assert_array_equal(field.v[12:36, 16:48], v[12:36, 16:48])
+    assert not field.u[:12].any() and not field.v[:, 48:].any()
     np.testing.assert_array_equal(field.mask, mask)
     system.GetInputPort("segmented_frames").FixValue(
         context, AbstractValue.Make(SegmentedFrames(None, current, np.zeros((H, W), bool), mask, 1)))

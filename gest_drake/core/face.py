@@ -119,11 +119,13 @@ class FaceDetector:
             self._cascades = cascades
         return self._cascades
 
-    def detect(self, frame_rgb: np.ndarray, near: FaceBox | None = None) -> FaceBox | None:
+    def detect(self, frame_rgb: np.ndarray, near: FaceBox | None = None, thorough: bool = True) -> FaceBox | None:
         """The most confident skin-coloured frontal face of an RGB frame (H x W x 3 uint8), or None.
 
         With ``near`` (a face found on an earlier frame) only a window around it is searched (the box grown
-        by its size on every side): a cheap re-detection that follows the person.
+        by its size on every side): a cheap re-detection that follows the person. With ``thorough`` False
+        only the first cascade is tried (half the cost when there is no face: the periodic retries of a
+        scene where none was found).
         """
         frame = np.asarray(frame_rgb)
         if frame.ndim != 3 or frame.shape[2] < 3 or frame.dtype != np.uint8:
@@ -154,7 +156,7 @@ class FaceDetector:
         if self._skin is None:
             self._skin = ColourModel.skin()
         skin = None
-        for cascade in self._load():
+        for cascade in self._load()[:None if thorough else 1]:
             boxes, neighbours = cascade.detectMultiScale2(small, scaleFactor=1.1, minNeighbors=self.min_neighbours,
                                                           minSize=(min_size, min_size), maxSize=(max_size, max_size))
             best = None

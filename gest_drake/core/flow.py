@@ -250,6 +250,23 @@ def affine_flow_field(theta: np.ndarray, height: int, width: int) -> tuple[np.nd
     return np.add.outer(uy * y, u0 + ux * x), np.add.outer(vy * y, v0 + vx * x)
 
 
+def affine_flow_field_on(theta: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`affine_flow_field` on the bounding box of ``mask`` (H x W bool) only, zero elsewhere: what the
+    neurons read (they average the flow and its gradient over mask pixels), at the cost of the hand's box
+    instead of the frame's."""
+    height, width = mask.shape
+    u, v = np.zeros((height, width)), np.zeros((height, width))
+    c0, r0, w, h = cv2.boundingRect(np.ascontiguousarray(mask).view(np.uint8))
+    if w == 0:
+        return u, v
+    v0, vx, vy, u0, ux, uy = np.asarray(theta, dtype=float)
+    x, y = _pixel_axes(int(width), int(height))
+    x, y = x[c0:c0 + w], y[r0:r0 + h]
+    np.add.outer(uy * y, u0 + ux * x, out=u[r0:r0 + h, c0:c0 + w])
+    np.add.outer(vy * y, v0 + vx * x, out=v[r0:r0 + h, c0:c0 + w])
+    return u, v
+
+
 @functools.lru_cache(maxsize=8)
 def _pixel_axes(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
     """Image-frame x of every column and y of every row (read-only, cached per image size)."""

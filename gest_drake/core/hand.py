@@ -157,8 +157,9 @@ class HandConfig:
     # and body: the hand is the end of the arm's skin region away from the body.
     face_detector: bool = True  # (off as well when face_prior is False: a scene without a face)
     face_redetect: int = 10  # frames between re-detections near the last face (the box is kept in between)
-    face_retry: int = 20  # frames between searches of the whole frame while no face has been found,
-    # doubling after each search that finds none, up to face_retry_max (a scene without a face costs little)
+    face_retry: int = 30  # frames between searches of the whole frame while no face has been found,
+    # doubling after each search that finds none, up to face_retry_max (a scene without a face costs little);
+    # these retries try the first cascade only (gest_drake.core.face.FaceDetector.detect, thorough=False)
     face_retry_max: int = 160
     face_exclude_margin: float = 0.35  # the face box grown by this share of its size per side: hair, ears, neck
     skin_face_weight: float = 0.7  # weight of the face-fitted skin model, blended with the default prior's
@@ -554,12 +555,12 @@ class HandTracker:
         if self._face_detector is None:
             return None, searched, None, 0
         index = int(state.frame_index)
-        # while no face is known the wait doubles: searches at frames 0, 20, 60, 140, 300, 460, ... (defaults)
+        # while no face is known the wait grows: searches at frames 0, 30, 90, 210, 370, 530, ... (defaults)
         retry = min(max(searched, 0) + c.face_retry, c.face_retry_max)
         due = searched < 0 or index - searched >= (c.face_redetect if face is not None else retry)
         if not due:
             return face, searched, calibrated, count
-        found = self._face_detector.detect(frame, near=face)
+        found = self._face_detector.detect(frame, near=face, thorough=face is not None or searched < 0)
         if found is None and face is not None:
             found = self._face_detector.detect(frame)  # lost near the last box: the whole frame once
         if found is not None and self._calibrate and count < c.face_calibrations:

@@ -214,7 +214,7 @@ class AffineFlow(LeafSystem):
         theta (6): [v0, vx, vy, u0, ux, uy] in the INPUT image frame, input px/frame; zeros when the hand
             was not found in frame k-1 or the estimate is degenerate (never NaN).
         flow_field (:class:`FlowField`): the flow in the working frame (working px/frame), on frame k-1's
-            hand pixels (the neurons' input).
+            hand pixels (the neurons' input): computed on their bounding box, zero outside it.
 
     Args:
         width, height: the WORKING frames' size (``view.size``).
@@ -256,10 +256,9 @@ class AffineFlow(LeafSystem):
         output.SetFromVector(self._view.theta_to_input(self._working_theta.Eval(context)))
 
     def _calc_field(self, context, output) -> None:
-        theta = self._working_theta.Eval(context)
-        width, height = self._size
-        u, v = flow_core.affine_flow_field(theta, height, width)
-        output.set_value(FlowField(u, v, self._frames.Eval(context).previous_mask))
+        mask = self._frames.Eval(context).previous_mask
+        u, v = flow_core.affine_flow_field_on(self._working_theta.Eval(context), mask)
+        output.set_value(FlowField(u, v, mask))
 
 
 class TunedNeurons(LeafSystem):
