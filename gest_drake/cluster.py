@@ -178,8 +178,8 @@ class DaskExecutor:
 
         def submit():
             nonlocal submitted
-            future = client.submit(function, *argument_lists[submitted], key=f"{name}-{token}-{submitted}",
-                                   pure=False, **shared_futures)
+            future = client.submit(_in_worker, function, *argument_lists[submitted],
+                                   key=f"{name}-{token}-{submitted}", pure=False, **shared_futures)
             running[future.key] = (submitted, future)
             submitted += 1
             return future
@@ -227,6 +227,33 @@ class DaskExecutor:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+_WORKER_READY = False
+# glibc's mallopt parameters, and the values its dynamic thresholds grow to on 64-bit systems.
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MMAP_THRESHOLD_BYTES = 32 * 2**20
+
+
+def _in_worker(function: Callable, *arguments, **keywords):
+    """Runs a task in a Dask worker, setting the worker process up for gest-drake's tasks first (once).
+
+    Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536 (distributed.nanny.pre-spawn-environ),
+    which also turns off glibc's dynamic mmap threshold: every frame-sized buffer is then mapped and
+    unmapped afresh. Measured on 4 takes rendered in one process: 17.2-19.7 s with it, 13.9-15.3 s with
+    the thresholds set back to glibc's 64-bit ceilings (below), 16.4-16.7 s without the variable.
+    """
+    global _WORKER_READY
+    if not _WORKER_READY:
+        _WORKER_READY = True
+        if os.environ.get("MALLOC_TRIM_THRESHOLD_") and sys.platform.startswith("linux"):
+            import ctypes
+
+            with contextlib.suppress(OSError, AttributeError):
+                libc = ctypes.CDLL(None)
+                libc.mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_BYTES)
+                libc.mallopt(_M_TRIM_THRESHOLD, 2 * _MMAP_THRESHOLD_BYTES)
+    return function(*arguments, **keywords)
 
 
 def worker_versions() -> dict:
@@ -399,9 +426,13 @@ def local_cluster(workers: int = 2):
 
     from gest_drake.dask_worker import LocalWorkerSetup
 
+    import dask.config
+
     # The scheduler's HTTP server (the dashboard, when bokeh is installed) always runs: on a free port.
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+    # The workers' statistical profiler (a thread sampling every task's stack every 10 ms) stays off.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
     try:
         with Client(cluster, set_as_default=False) as client:
             client.register_plugin(LocalWorkerSetup(os.getpid()), name=LocalWorkerSetup.name)
