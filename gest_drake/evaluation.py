@@ -76,7 +76,10 @@ def _model_payload(folder: str, executor):
     from gest_drake.cluster import folder_payload
     from gest_drake.model import MANIFEST, read_model_manifest
 
-    names = [MANIFEST] + list(read_model_manifest(Path(folder))["files"]) if executor.remote else []
+    names = []
+    if executor.remote:
+        listed = read_model_manifest(Path(folder)).get("files")
+        names = [MANIFEST] + (list(listed) if listed else sorted(p.name for p in Path(folder).glob("*.npz")))
     return folder_payload(folder, names, executor)
 
 
