@@ -439,6 +439,14 @@ def _add_imitate(subparsers) -> None:
     parser.add_argument("--observer", action="store_true",
                         help="also run the automated observer: render the imitation with the demonstrator's "
                              "nominal camera, observe it and classify it (a few seconds more)")
+    parser.add_argument("--gesture", type=_gesture_argument, metavar="G",
+                        help="imitate gesture G (1-4 or its name) whatever the classifier recognises (it is still "
+                             "reported): for a clip whose gesture you know")
+    parser.add_argument("--follow", choices=("auto", "gesture", "path"), default="auto",
+                        help="trajectory mode: the arm follows the known gesture performed with the person's rhythm "
+                             "and amplitude in body units (hand widths), robust to a noisy hand path ('gesture'), or "
+                             "the observed hand path along the camera's rays ('path'); 'auto': the gesture for a "
+                             "video file when a gesture is recognised or given")
     parser.add_argument("--html", metavar="FILE.html", help="write the Meshcat recording here")
     parser.add_argument("--meshcat", action="store_true",
                         help="show the arm live in Meshcat (prints its URL; waits for Enter before exiting)")
@@ -478,23 +486,36 @@ def _run_imitate(args: argparse.Namespace) -> int:
     try:
         result = imitate(args.video, model, mode=args.mode, html=args.html, meshcat=meshcat, knowledge=knowledge,
                          seed=args.seed, progress=not args.json, perception=_perception(args, model),
-                         observer=args.observer)
+                         observer=args.observer, gesture=args.gesture, follow=args.follow)
     finally:
         if knowledge is not None:
             knowledge.close()
     if args.json:
         print(json.dumps(result.to_json()))
     else:
-        print(f"{args.video}: {result.frames} frames, gesture {result.gesture_name}"
-              f"{'' if result.gesture is None else f' ({result.gesture})'}, SOM node {result.som_node}, "
-              f"mode {result.mode}" + (f"; wrote {result.html}" if result.html else ""))
-        from gest_drake.imitation import score_lines
+        from gest_drake.imitation import followed_line, score_lines
 
-        for line in score_lines(result.gesture_name, result.indicator, result.observer_gesture):
+        given = (f" (given; recognised: {GESTURES.name(result.recognised_gesture)})" if result.gesture_given else "")
+        print(f"{args.video}: {result.frames} frames, gesture {result.gesture_name}"
+              f"{'' if result.gesture is None else f' ({result.gesture})'}{given}, SOM node {result.som_node}, "
+              f"mode {result.mode}" + (f"; wrote {result.html}" if result.html else ""))
+        for line in (*followed_line(result), *score_lines(result.gesture_name, result.indicator,
+                                                           result.observer_gesture)):
             print(f"  {line}")
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is serving the arm; press Enter to exit. ")
     return 0
+
+
+def _gesture_argument(text: str) -> int:
+    """--gesture: 1-4 or a gesture's name (as in a labels file), not none."""
+    from gest_drake.labelled_clips import parse_gesture
+
+    gesture = parse_gesture(text)
+    if not gesture:
+        names = ", ".join(f"{g.id} ({g.name})" for g in GESTURES)
+        raise argparse.ArgumentTypeError(f"must be one of {names}, not {text!r}")
+    return gesture
 
 
 def _run_imitate_live(args: argparse.Namespace) -> int:
@@ -508,6 +529,8 @@ def _run_imitate_live(args: argparse.Namespace) -> int:
 
     if args.html:
         raise InvalidArgument("html", "does not apply to --camera (a live stream has no end to record)")
+    if args.gesture is not None:
+        raise InvalidArgument("gesture", "does not apply to --camera (the live imitation is visuomotor)")
     model = GestureModel.load(args.model)
     perception = _perception(args, model)
     with LiveCamera(args.camera) as camera:
@@ -611,6 +634,13 @@ def summary_lines(results: dict, out) -> str:
                          f"{k_of_n(real['synthetic']['unidentified'])}; leave-one-condition-out: recognised "
                          f"{k_of_n(real['leave_one_condition_out']['recognised'])}, unidentified "
                          f"{k_of_n(real['leave_one_condition_out']['unidentified'])}")
+            imitation = real.get("imitation")
+            if imitation:
+                lines.append(f"{preset.name + ' preset':14s}: real clips imitated (indicator >= "
+                             f"{results['real']['imitation_threshold']:g} and the observer agrees): "
+                             + "; ".join(f"{name} {entry['k']} of {entry['n']}" for name, entry in (
+                                 ("label as given", imitation["labels"]), ("synthetic-only verdict", imitation["synthetic"]),
+                                 ("leave-one-condition-out verdict", imitation["leave_one_condition_out"]))))
     lines.append(f"published (Nope et al.): indicator mean {results['paper']['mean']:.1f}, poll recognition "
                  f"{np.mean(list(results['paper']['recognition'].values())):.1f}%")
     lines.append(f"report: {Path(out) / 'report.md'}")

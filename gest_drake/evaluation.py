@@ -540,19 +540,33 @@ def _fig8_speedup(plans: dict, entries, verdicts) -> dict:
                 share_within_a_third=float(np.mean([r <= 1 / 3 for r in ratios])) if ratios else None)
 
 
+# An imitation of a labelled real clip passes when Table 1's indicator of its label is at least this and the
+# automated observer recognises it as the label (issue 14 item 7).
+REAL_IMITATION_INDICATOR = 85.0
+# Whose gesture the real clips' trajectory-mode imitations imitate: the label (a user who knows the gesture:
+# ``imitate --gesture``), the synthetic-only model's verdict, the leave-one-condition-out model's verdict.
+REAL_IMITATION_SOURCES = ("labels", "synthetic", "leave_one_condition_out")
+
+
 def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
     """Stage: the labelled real clips (gest_drake.labelled_clips), observed once with the run's perception,
     classified per preset by (1) the synthetic-only model (the preset's model of this evaluation) and (2)
     leave-one-condition-out models: for each condition (the clips' first folder; a clip without one is
     its own), the model's classifier trained again with the other conditions' clips added (as ``train
     --videos`` does), naming the held-out condition's clips. Labelled clips and none-clips are counted
-    apart (gest_drake.labelled_clips.count_verdicts). The synthetic-only model's imitations of each clip
-    are scored too (no knowledge database: each clip once) by the indicator of its label."""
+    apart (gest_drake.labelled_clips.count_verdicts).
+
+    Imitations of the labelled clips (no knowledge database: each clip once; the nominal camera at the
+    clip's size and rate): visuomotor (the synthetic-only model's GRNN) scored by the indicator of the
+    label; trajectory mode (as ``gest-drake imitate``: SSGA-2 following the gesture's path,
+    gest_drake.imitation.gesture_path, when a gesture is known, else the observed path) for the gesture of
+    each of :data:`REAL_IMITATION_SOURCES`, each scored by the indicator of the label and by the automated
+    observer (the preset's synthetic-only model); it passes with indicator >= REAL_IMITATION_INDICATOR and
+    the observer naming the label: k of n labelled clips."""
     from gest_drake.core.ssga import SSGA2Config
-    from gest_drake.imitation import nominal_take_spec, plan_trajectory
+    from gest_drake.imitation import nominal_take_spec
     from gest_drake.labelled_clips import count_verdicts, leave_one_condition_out
     from gest_drake.observe import observe_videos
-    from gest_drake.robot.ik import solve_path_ik
     from gest_drake.training import dataset_takes
 
     observations = observe_videos([clip.file for clip in clips], jobs=run.jobs, progress=run.progress,
@@ -562,16 +576,16 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
     splits = leave_one_condition_out(clips)
     out = dict(folder=str(folder.resolve()), clips=[clip.path for clip in clips],
                conditions=[clip.condition for clip in clips], labels=labels.tolist(),
-               found=[float(np.mean(o["found"])) for o in observations], presets={})
-    chain = _chain()
+               found=[float(np.mean(o["found"])) for o in observations], presets={},
+               imitation_threshold=REAL_IMITATION_INDICATOR)
     config = SSGA2Config() if run.ssga_budget is None else SSGA2Config(evaluations_per_configuration=int(run.ssga_budget))
     # The nominal demonstrator camera at each clip's size: the camera assumed for a video without one.
     specs = [nominal_take_spec(*(int(v) for v in o["image_size"]), float(o["fps"])) for o in observations]
-    targets = [_retarget(o, spec) for o, spec in zip(observations, specs)]
-    iks = [solve_path_ik(t[:, :3]).q for t in targets]
+    labelled = [k for k in range(len(clips)) if labels[k]]
     for preset, model_folder in folders.items():
         model = _model(model_folder)
-        synthetic = [model.classify(o).gesture for o in observations]
+        verdicts = [model.classify(o) for o in observations]
+        synthetic = [v.gesture for v in verdicts]
         som_seed = int(model.info.get("som", {}).get("seed", run.seed))
         held_out = np.zeros(len(clips), int)
         for condition, test, train in splits:
@@ -583,14 +597,57 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
             model_clips=len(model.info.get("videos", {}).get("clips", [])),
             synthetic=dict(predicted=synthetic, **count_verdicts(labels, synthetic)),
             leave_one_condition_out=dict(predicted=held_out.tolist(), **count_verdicts(labels, held_out)),
-            indicator={mode.name: [] for mode in MODES})
-        for k, observation in enumerate(observations):
-            spec = specs[k]
+            indicator={mode.name: [None] * len(clips) for mode in MODES})
+        imitated = {source: dict(gesture=[None] * len(clips), indicator=[None] * len(clips),
+                                 observer=[None] * len(clips), passed=[None] * len(clips), followed=[None] * len(clips))
+                    for source in REAL_IMITATION_SOURCES}
+        for k in labelled:
+            started = time.perf_counter()
+            observation, spec, label = observations[k], specs[k], int(labels[k])
+            chain = _chain()
             q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
-            plan, _, _ = plan_trajectory(targets[k], q_visuomotor, chain, node=0, gesture=0, seed=run.seed,
-                                         config=config, ik=iks[k], camera=_camera(spec))
-            for mode, q in ((VISUOMOTOR, q_visuomotor), (TRAJECTORY, plan.best)):
-                path, size = _end_effector_view(spec, q)
-                section["indicator"][mode.name].append(_score(int(labels[k]), path, size, spec.fps)
-                                                       if labels[k] else None)
+            section["indicator"][VISUOMOTOR.name][k] = _score(label, *_end_effector_view(spec, q_visuomotor), spec.fps)
+            done = {}  # gesture -> (q, followed): a verdict that is the label is the same imitation
+            for source, gesture in zip(REAL_IMITATION_SOURCES, (label, synthetic[k], int(held_out[k]))):
+                if gesture not in done:
+                    done[gesture] = _imitate_real(model, observation, spec, q_visuomotor, gesture,
+                                                  verdicts[k].node, run.seed, config)
+                q, followed = done[gesture]
+                entry = imitated[source]
+                entry["gesture"][k], entry["followed"][k] = int(gesture), followed
+                entry["indicator"][k] = _score(label, *_end_effector_view(spec, q), spec.fps)
+            seen = {}
+            for source in REAL_IMITATION_SOURCES:
+                entry = imitated[source]
+                gesture = entry["gesture"][k]
+                if gesture not in seen:
+                    seen[gesture] = int(_observe_imitation(spec.to_json(), done[gesture][0], (model_folder,),
+                                                           run.perception)[0])
+                entry["observer"][k] = seen[gesture]
+                entry["passed"][k] = bool(entry["indicator"][k] >= REAL_IMITATION_INDICATOR and seen[gesture] == label)
+            section["indicator"][TRAJECTORY.name][k] = imitated["synthetic"]["indicator"][k]
+            run.timings[f"real_imitation_{preset}_s"] = run.timings.get(f"real_imitation_{preset}_s", 0.0) + (
+                time.perf_counter() - started)
+        for entry in imitated.values():
+            entry["k"] = sum(1 for k in labelled if entry["passed"][k])
+            entry["n"] = len(labelled)
+        section["imitation"] = imitated
     return out
+
+
+def _imitate_real(model, observation: dict, spec, q_visuomotor: np.ndarray, gesture: int, verdict_node: int,
+                  seed: int, config) -> tuple[np.ndarray, str]:
+    """A trajectory-mode imitation of a real clip as ``gest-drake imitate`` plans it (without a knowledge
+    database) for ``gesture`` (0: none known): (joint trajectory T x 6, "gesture" or "path" followed)."""
+    from gest_drake.imitation import follows_gesture, gesture_node, gesture_path, plan_trajectory, retarget_observation
+    from gest_drake.robot.kinematics import default_robot_base
+
+    camera, chain, X_WB = _camera(spec), _chain(), default_robot_base()
+    followed = follows_gesture("auto", gesture, camera_known=False)
+    node = gesture_node(model, observation, gesture, verdict_node) if gesture else verdict_node
+    if followed:
+        observation = gesture_path(observation, gesture, chain, camera).observation
+    targets = retarget_observation(observation, X_WB, camera).targets_with_size
+    plan, _, _ = plan_trajectory(targets, q_visuomotor, chain, node=node, gesture=gesture, seed=seed, config=config,
+                                 camera=camera)
+    return plan.best, "gesture" if followed else "path"

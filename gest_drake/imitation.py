@@ -68,6 +68,9 @@ class ImitationResult:
     page: PlaybackPage | None = None    # the recorded page's title, legend and side view (with Meshcat)
     indicator: float | None = None      # Table 1's indicator of the recognised gesture (None: unidentified)
     observer_gesture: int | None = None  # the automated observer's verdict (0: unidentified; None: not run)
+    recognised_gesture: int = 0         # the classifier's verdict (0: unidentified), whatever was imitated
+    gesture_given: bool = False          # True: the user gave the gesture (imitate(gesture=...))
+    gesture_path: GesturePath | None = None  # what the planned imitation followed when it followed the gesture
 
     def to_json(self) -> dict:
         """The ``gest-drake imitate --json`` object."""
@@ -75,7 +78,11 @@ class ImitationResult:
                    som_distance=self.som_distance, frames=self.frames, mode=self.mode,
                    joint_trajectory=self.joint_trajectory.tolist(), end_effector_px=self.end_effector_px.tolist(),
                    hand_found_fraction=float(np.mean(self.observation["found"])), html=self.html,
-                   timings_s=self.timings_s)
+                   timings_s=self.timings_s, recognised_gesture=self.recognised_gesture or None,
+                   recognised_gesture_name=GESTURES.name(self.recognised_gesture),
+                   gesture_given=bool(self.gesture_given),
+                   followed="gesture" if self.gesture_path is not None else "path",
+                   gesture_path=None if self.gesture_path is None else self.gesture_path.to_json())
         out["indicator"] = None if self.indicator is None else dict(gesture_name=self.gesture_name,
                                                                      value=self.indicator)
         out["observer"] = None if self.observer_gesture is None else dict(
@@ -128,6 +135,131 @@ def retarget_observation(observation: dict, X_WB: np.ndarray, camera):
                               observation["image_size"], K, X_WC.GetAsMatrix4(), X_WB)
 
 
+# Per gesture: the signals its rhythm is measured on (0: x, 1: y, 2: the log size), the harmonics of the
+# periodic fit and, for strokes, (u, v): v is a parabola of u on every stroke (Table 1: greeting y = f(x),
+# fanning x = f(y)), so v is fitted as one parabola of u and the strokes follow it. A circle is an ellipse,
+# the fundamental alone; closer/away is the hand's size over time. A gesture registered without an entry:
+# every signal, 2 harmonics, no stroke.
+GESTURE_RHYTHM = {1: ((0,), 2, (0, 1)), 2: ((1,), 2, (1, 0)), 3: ((0, 1), 1, None), 4: ((2,), 2, None)}
+
+
+@dataclass(frozen=True)
+class GesturePath:
+    """The hand path a known gesture's imitation follows (:func:`gesture_path`), and what was measured.
+
+    Attributes:
+        observation: the observation with ``found``, ``centroid`` and ``area`` replaced by the path the arm
+            is to follow (every frame found), for :func:`retarget_observation`.
+        frequency_hz, cycles: the person's rhythm (the fit's fundamental) and the cycles in the take.
+        amplitude_body: the path's extent (x, y) in body units (the person's hand widths).
+        body_unit_px: the person's body unit, px (the median width, sqrt(area), of the tracked hand).
+        robot_unit_px: the robot's body unit seen by the camera (its mitt's median width, px).
+        inliers: the share of the frames the fit kept (found and not outliers).
+        explained: the share of the kept frames' variance the periodic fit explains.
+        arm_frequency_hz: the tempo the arm performs it at (``tempo_range_hz`` of :func:`gesture_path`).
+    """
+
+    observation: dict
+    frequency_hz: float
+    cycles: float
+    amplitude_body: tuple
+    body_unit_px: float
+    robot_unit_px: float
+    inliers: float
+    explained: float
+    arm_frequency_hz: float
+
+    def to_json(self) -> dict:
+        return dict(frequency_hz=self.frequency_hz, arm_frequency_hz=self.arm_frequency_hz, cycles=self.cycles,
+                    amplitude_body=[float(v) for v in self.amplitude_body], body_unit_px=self.body_unit_px,
+                    robot_unit_px=self.robot_unit_px, inliers=self.inliers, explained=self.explained)
+
+
+# The tempo range the arm performs a gesture in: the demonstrator's (gest_drake.demonstrator.gestures
+# sample_motion draws 0.6-1.2 Hz), the rhythms the classifier has learnt. Measured with the synthetic-only
+# model of README's small dataset, the automated observer takes the nominal fanning for unidentified below
+# 0.45 Hz and the nominal rotating below 0.6 Hz; the real clips' people fan at 0.2-0.25 Hz.
+LEARNT_TEMPO_HZ = (0.6, 1.2)
+
+
+def gesture_path(observation: dict, gesture: int, chain, camera,
+                 tempo_range_hz: tuple | None = LEARNT_TEMPO_HZ, learnt_amplitude: bool = True) -> GesturePath:
+    """The person's performance of a known ``gesture`` carried over to the arm's own place and size.
+
+    The observed hand path (a real one is noisy: the tracker loses the hand, jumps to the face or the
+    other hand for a few frames) is measured in body units, the person's hand widths (the median sqrt of
+    the tracked hand's area), and fitted by one periodic motion (gest_drake.core.retarget.fit_periodic on
+    x, y and the log size; the rhythm measured on the signals and harmonics of :data:`GESTURE_RHYTHM`), which
+    drops the outlying frames and fills the gaps. The fitted motion keeps the person's rhythm (frequency,
+    phase, cycles), amplitude in body units, shape and sense of rotation as the camera saw them; it is
+    performed where the arm performs the gesture: centred on the image position of the demonstrator's
+    nominal performance of the gesture (gest_drake.demonstrator.gestures, played on the arm, seen by
+    ``camera``) and scaled by the robot's body unit (its mitt's apparent width there) over the person's.
+    So the person's distance to the camera, the side of the body they gesture on and the framing do not
+    change the arm's motion; a person twice as far away gives the same imitation. The arm keeps the
+    person's tempo within ``tempo_range_hz`` (default :data:`LEARNT_TEMPO_HZ`, the tempos its classifier
+    and the automated observer know the gesture at) and takes the nearest end of it otherwise; None keeps
+    the person's tempo whatever it is. Likewise the extent of the motion (the diagonal of its bounding box
+    in body units) stays within the range the demonstrator performs the gesture at (its nominal
+    performance's extent times the Motion's amplitude_range, 0.75-1.25 for the periodic gestures) with
+    ``learnt_amplitude``; a person's vertical arm wave spans 4 hand widths where the demonstrator's fanning
+    spans 1.5-2.5.
+
+    Args:
+        observation: an observation (gest_drake.diagrams.run_perception) with the hand found on enough
+            frames.
+        gesture: the gesture (recognised, or given by the user).
+        chain: the arm's kinematic chain (gest_drake.robot.kinematics.load_arm_chain).
+        camera: (X_WC RigidTransform, K) of the camera the arm is seen by.
+
+    Raises:
+        InvalidArgument: the hand was found on too few frames for the fit.
+    """
+    from gest_drake.core.camera import project  # noqa: F401  (the camera model of project_to_camera)
+    from gest_drake.core.kinematics import forward_kinematics
+    from gest_drake.core.retarget import fit_periodic
+    from gest_drake.demonstrator.gestures import joint_trajectory, motion_of
+    from gest_drake.demonstrator.motion import MotionParams
+
+    GESTURES.check(gesture)
+    found = np.asarray(observation["found"], bool)
+    if not found.any():
+        raise InvalidArgument("video", "shows no hand on any frame: nothing to imitate")
+    area = np.asarray(observation["area"], float)
+    unit = float(np.sqrt(np.median(area[found])))
+    centroid = np.asarray(observation["centroid"], float)
+    values = np.column_stack([centroid / unit, 0.5 * np.log(np.where(found, area, 1.0) / unit ** 2)])
+    columns, harmonics, stroke = GESTURE_RHYTHM.get(int(gesture), ((0, 1, 2), 2, None))
+    fps = float(observation["fps"])
+    fit = fit_periodic(values, found, fps, harmonics=harmonics, rhythm_columns=columns)
+    # The arm's own place and size for the gesture: one cycle of the demonstrator's nominal performance.
+    X_WC, K = camera
+    width, height = (int(v) for v in observation["image_size"])
+    times = np.linspace(0.0, 1.0, 48, endpoint=False)
+    q_nominal = np.clip(joint_trajectory(int(gesture), MotionParams(1.0, 1.0, 1.0, 0.0), times),
+                        chain.position_lower, chain.position_upper)
+    nominal = project_to_camera(forward_kinematics(chain, q_nominal), X_WC, K, width, height)
+    place = nominal.mean(axis=0)
+    robot_unit = float(np.exp(np.median(mitt_view(chain, X_WC, K)(q_nominal)[:, 3])))
+    tempo = fit.frequency_hz if tempo_range_hz is None else float(np.clip(fit.frequency_hz, *tempo_range_hz))
+    performed = fit.at(np.arange(len(found)) / fps, tempo)
+    if stroke is not None:  # every stroke on the person's parabola v = f(u), fitted on the kept frames
+        u, v = stroke
+        parabola = np.polynomial.Polynomial.fit(values[fit.inliers, u], values[fit.inliers, v], 2)
+        performed[:, v] = parabola(performed[:, u])
+    motion = performed[:, :2] - performed[:, :2].mean(axis=0)
+    if learnt_amplitude:
+        extent = float(np.hypot(*np.ptp(motion, axis=0)))
+        learnt = float(np.hypot(*np.ptp(nominal, axis=0))) / robot_unit * np.asarray(motion_of(int(gesture)).amplitude_range)
+        if extent > 0:
+            motion = motion * (float(np.clip(extent, *learnt)) / extent)
+    path = place + robot_unit * motion
+    size = (robot_unit * np.exp(performed[:, 2] - np.median(performed[:, 2]))) ** 2
+    followed = dict(observation, found=np.ones(len(found), bool), centroid=path, area=size)
+    return GesturePath(followed, fit.frequency_hz, fit.cycles, tuple(np.ptp(fit.fitted[:, :2], axis=0)), unit,
+                       robot_unit, float(fit.inliers.mean()), fit.explained, tempo)
+
+
 def mitt_view(chain, X_WC, K: np.ndarray, semi_axes: np.ndarray | None = None):
     """The robot's hand as a camera sees it, for SSGA-2's size-matching cost.
 
@@ -172,9 +304,38 @@ def _resample(trajectory: np.ndarray, frames: int) -> np.ndarray:
     return np.stack([np.interp(new, old, trajectory[:, j]) for j in range(trajectory.shape[1])], axis=1)
 
 
+FOLLOW_CHOICES = ("auto", "gesture", "path")
+
+
+def gesture_node(model, observation: dict, gesture: int, verdict_node: int) -> int:
+    """The SOM node (the knowledge database's key) of ``gesture`` for an observation: the classifier's own
+    node when it is labelled ``gesture``, else the nearest node labelled ``gesture`` (a gesture the user
+    gave), else the classifier's node."""
+    som = model.recogniser.som
+    labels = np.asarray(som.node_labels_)
+    if labels[verdict_node] == gesture or not np.any(labels == gesture):
+        return int(verdict_node)
+    distances = som._node_distances(model.take_features(observation)[None, :])[0]  # noqa: SLF001 (one row)
+    return int(np.flatnonzero(labels == gesture)[np.argmin(distances[labels == gesture])])
+
+
+def follows_gesture(follow: str, gesture: int, camera_known: bool) -> bool:
+    """Whether the planned imitation follows the gesture's path (:func:`gesture_path`) rather than the
+    observed hand path along the camera's rays: ``follow`` "gesture" or "path", or "auto": the gesture's
+    path when a gesture is known (recognised or given) and the camera that filmed the video is not (a
+    video file: the person's size and distance are unknown, so the motion is carried over in body units);
+    a frame source with its own camera (the simulated demonstrator) is followed along its exact rays."""
+    if follow not in FOLLOW_CHOICES:
+        raise InvalidArgument("follow", f"must be one of {', '.join(FOLLOW_CHOICES)}, not {follow!r}")
+    if not gesture or follow == "path":
+        return False
+    return follow == "gesture" or not camera_known
+
+
 def imitate(video, model, mode: Mode | str = TRAJECTORY, html: os.PathLike | str | None = None, meshcat=None,
             knowledge=None, seed: int = 0, progress: bool = False, ssga_config=None,
-            perception=None, observer: bool = False) -> ImitationResult:
+            perception=None, observer: bool = False, gesture: int | None = None,
+            follow: str = "auto") -> ImitationResult:
     """Imitates one video with a trained model.
 
     Args:
@@ -197,6 +358,11 @@ def imitate(video, model, mode: Mode | str = TRAJECTORY, html: os.PathLike | str
             rendered by the source's camera (the simulated demonstrator's, or the nominal demonstrator
             camera and room at the video's size and rate), observed with ``perception`` and classified by
             ``model``.
+        gesture: the gesture to imitate (1-4), given by the user, in place of the one the classifier
+            recognises (which the result still reports as ``recognised_gesture``); None: the recognised one.
+        follow: trajectory mode: "auto", "gesture" or "path" (:func:`follows_gesture`): the arm follows the
+            known gesture performed with the person's rhythm and amplitude in body units
+            (:func:`gesture_path`), or the observed hand path along the camera's rays.
 
     Returns:
         An :class:`ImitationResult`.
@@ -206,6 +372,13 @@ def imitate(video, model, mode: Mode | str = TRAJECTORY, html: os.PathLike | str
     from gest_drake.diagrams import build_imitation_diagram, observation_from_records
 
     mode = mode_of(mode)
+    given = gesture is not None
+    if given:
+        if isinstance(gesture, bool) or not isinstance(gesture, (int, np.integer)) or gesture not in GESTURES:
+            raise InvalidArgument("gesture", f"must be one of {', '.join(f'{g.id} ({g.name})' for g in GESTURES)}, "
+                                             f"not {gesture!r}")
+        gesture = int(gesture)
+    follows_gesture(follow, 0, False)  # checks the choice before any work
     from gest_drake.core.perception import PerceptionConfig
     from gest_drake.sources import as_frame_source
 
@@ -237,13 +410,21 @@ def imitate(video, model, mode: Mode | str = TRAJECTORY, html: os.PathLike | str
     X_WB = default_robot_base()
     retargeted = retarget_observation(observation, X_WB, (X_WC, K))
     chain = load_arm_chain(X_WB)
-    gesture, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
-    ssga_result, seeded = None, False
+    recognised, node, distance = int(verdict[0]), int(verdict[1]), float(verdict[2])
+    if gesture is None:
+        gesture = recognised
+    elif gesture != recognised:
+        node = gesture_node(model, observation, gesture, node)
+    ssga_result, seeded, followed = None, False, None
     if not mode.plans_trajectory:
         q = records["grnn_joint_angles"]
     else:
         started = time.perf_counter()
-        ssga_result, seeded, _ = plan_trajectory(retargeted.targets_with_size, records["grnn_joint_angles"], chain,
+        targets = retargeted.targets_with_size
+        if follows_gesture(follow, gesture, source.camera_pose is not None):
+            followed = gesture_path(observation, gesture, chain, (X_WC, K))
+            targets = retarget_observation(followed.observation, X_WB, (X_WC, K)).targets_with_size
+        ssga_result, seeded, _ = plan_trajectory(targets, records["grnn_joint_angles"], chain,
                                                  node, gesture, knowledge, seed, ssga_config, progress=progress,
                                                  camera=(X_WC, K))
         q = ssga_result.best
@@ -281,7 +462,8 @@ def imitate(video, model, mode: Mode | str = TRAJECTORY, html: os.PathLike | str
         end_effector_world=end_effector, end_effector_px=project_to_camera(end_effector, X_WC, K, width, height),
         hand_targets_world=retargeted.targets_world, observation=observation,
         grnn_joint_angles=records["grnn_joint_angles"], ssga=ssga_result, seeded_from_knowledge=seeded,
-        html=written, timings_s=timings, page=page, indicator=indicator, observer_gesture=observer_gesture)
+        html=written, timings_s=timings, page=page, indicator=indicator, observer_gesture=observer_gesture,
+        recognised_gesture=recognised, gesture_given=given, gesture_path=followed)
 
 
 def _observe_and_classify(built, record: bool, progress: bool):
@@ -389,6 +571,18 @@ def _video_name(video, source) -> str:
     if isinstance(video, (str, os.PathLike)):
         return Path(video).name
     return Path(str(source.name)).name or "video"
+
+
+def followed_line(result: ImitationResult) -> tuple[str, ...]:
+    """What the planned imitation followed, in words (``imitate``'s output)."""
+    path = result.gesture_path
+    if path is None:
+        return ("followed the observed hand path along the camera's rays",) if result.ssga is not None else ()
+    tempo = (f"{path.frequency_hz:.2f} Hz" if abs(path.arm_frequency_hz - path.frequency_hz) < 5e-3 else
+             f"{path.frequency_hz:.2f} Hz -> {path.arm_frequency_hz:.2f} Hz (the learnt tempos)")
+    return (f"followed the gesture: rhythm {tempo}, {path.cycles:.1f} cycles, extent "
+            f"{path.amplitude_body[0]:.1f} x {path.amplitude_body[1]:.1f} hand widths, fit on "
+            f"{path.inliers:.0%} of the frames",)
 
 
 def score_lines(gesture_name: str, indicator: float | None, observer_gesture: int | None) -> tuple[str, ...]:

@@ -222,6 +222,41 @@ def _real_markdown(real: dict) -> list[str]:
     out += [_table(["clip", "condition", "label", "hand found (%)"]
                    + [column_label(p, name) for p in PRESET_NAMES for _, name in models]
                    + [column_label(p, m) for p, m in COLUMNS], rows), ""]
+    out += _real_imitation_markdown(real)
+    return out
+
+
+REAL_IMITATION_NAMES = {"labels": "the label (as given)", "synthetic": "synthetic-only verdict",
+                        "leave_one_condition_out": "leave-one-condition-out verdict"}
+
+
+def _real_imitation_markdown(real: dict) -> list[str]:
+    """The trajectory-mode imitations of the labelled real clips: per preset and per whose gesture was
+    imitated, the indicator of the label and the observer's verdict per clip, and k of n that pass."""
+    presets = [p for p in PRESET_NAMES if "imitation" in real["presets"].get(p, {})]
+    if not presets:
+        return []
+    threshold = real.get("imitation_threshold", 85.0)
+    out = ["### Imitations of the labelled real clips", "",
+           f"Trajectory mode, nominal camera, no knowledge database. An imitation passes when the Table 1 "
+           f"indicator of the clip's label is >= {threshold:g} and the automated observer (the preset's "
+           "synthetic-only model on the imitation rendered by the nominal camera) names the label. The "
+           "gesture imitated is the label as given (`imitate --gesture`), or the verdict of a classifier "
+           "(unidentified: the observed hand path is followed).", ""]
+    totals = [[preset_label(p), REAL_IMITATION_NAMES[source], f"{entry['k']} of {entry['n']}"]
+              for p in presets for source, entry in real["presets"][p]["imitation"].items()]
+    out += [_table(["preset", "gesture imitated", "passed (labelled clips)"], totals), ""]
+    labelled = [i for i, label in enumerate(real["labels"]) if label]
+    rows = []
+    for i in labelled:
+        row = [real["clips"][i], GESTURES.name(real["labels"][i])]
+        for p in presets:
+            for entry in real["presets"][p]["imitation"].values():
+                row.append(f"{GESTURES.name(entry['gesture'][i])}: {_f(entry['indicator'][i])}, sees "
+                           f"{GESTURES.name(entry['observer'][i])} ({'pass' if entry['passed'][i] else 'fail'})")
+        rows.append(row)
+    out += [_table(["clip", "label"] + [f"{preset_label(p)}, {REAL_IMITATION_NAMES[source]}" for p in presets
+                                        for source in real["presets"][p]["imitation"]], rows), ""]
     return out
 
 

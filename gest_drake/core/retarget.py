@@ -210,3 +210,125 @@ def _check_intrinsics(K) -> np.ndarray:
     if K.shape != (3, 3) or not np.all(np.isfinite(K)) or not (K[0, 0] > 0 and K[1, 1] > 0):
         raise InvalidArgument("K", "must be a 3x3 camera intrinsic matrix with positive focal lengths")
     return K
+
+
+# ----------------------------------------------------------------------------------------------------
+# A known gesture's rhythm and shape, measured on a noisy hand path
+
+
+@dataclass(frozen=True)
+class PeriodicFit:
+    """A hand path (or any per-frame signals) fitted by one periodic motion: the mean plus ``harmonics``
+    harmonics of one fundamental frequency, by least squares on the inlier frames.
+
+    Attributes:
+        frequency_hz: the fundamental (cycles per second).
+        harmonics: how many harmonics of it the fit has.
+        fitted: (T, D) the fitted signals at every frame (gaps and outliers filled by the fit).
+        inliers: (T,) the frames the fit was made on (found, and not rejected as outliers).
+        explained: the share of the inliers' variance (about their mean) the fit explains, in [0, 1].
+        coefficients: (1 + 2 harmonics, D): the mean, then cos of each harmonic, then sin of each.
+        cycles: cycles of the fundamental over the T frames.
+    """
+
+    frequency_hz: float
+    harmonics: int
+    fitted: np.ndarray
+    inliers: np.ndarray
+    explained: float
+    coefficients: np.ndarray
+    cycles: float
+
+    def at(self, times: np.ndarray, frequency_hz: float | None = None) -> np.ndarray:
+        """(len(times), D) the fitted motion at ``times`` (s), performed at ``frequency_hz`` (default: its
+        own): the same mean, harmonic amplitudes and phases at t = 0, another tempo."""
+        frequency = self.frequency_hz if frequency_hz is None else float(frequency_hz)
+        return _periodic_basis(np.asarray(times, float), frequency, self.harmonics) @ self.coefficients
+
+
+def _periodic_basis(times: np.ndarray, frequency_hz: float, harmonics: int) -> np.ndarray:
+    angle = 2.0 * np.pi * frequency_hz * times[:, None] * np.arange(1, harmonics + 1)[None, :]
+    return np.column_stack([np.ones_like(times), np.cos(angle), np.sin(angle)])
+
+
+def fit_periodic(values: np.ndarray, found: np.ndarray, fps: float, harmonics: int = 2,
+                 rhythm_columns: tuple[int, ...] | None = None, min_cycles: float = 1.0,
+                 max_frequency_hz: float = 3.0, outlier_threshold: float = 3.5,
+                 iterations: int = 4) -> PeriodicFit:
+    """Fits one periodic motion to per-frame signals measured with gaps and outliers (a real hand path).
+
+    The fundamental is the frequency whose single sinusoid (fitted to each of ``rhythm_columns``) explains
+    the most of their variance, searched on a grid of 1/8 cycle per take from ``min_cycles`` cycles per
+    take up to ``max_frequency_hz`` (and a quarter of the frame rate). The mean and ``harmonics``
+    harmonics of it are then fitted to every column by least squares. Frames whose residual (the norm
+    over the columns) exceeds ``outlier_threshold`` robust standard deviations (1.4826 x the median
+    absolute residual) are dropped and the search and fit repeated, ``iterations`` times at most: a
+    tracker that jumps to the face or the other hand for a few frames does not bend the fit.
+
+    Args:
+        values: (T, D) signals, e.g. the hand's image position in body units; ignored where not ``found``.
+        found: (T,) bool, the frames where the signals were measured.
+        fps: frames per second.
+        harmonics: >= 1.
+        rhythm_columns: the columns the fundamental is searched on (default: all).
+
+    Raises:
+        InvalidArgument: malformed arrays, fewer than 2 (1 + 2 harmonics) found frames, a bad setting.
+    """
+    values = np.asarray(values, dtype=float)
+    found = np.asarray(found)
+    if values.ndim != 2 or values.shape[0] < 2 or values.shape[1] < 1:
+        raise InvalidArgument("values", f"must be a (T, D) array with T >= 2, not shape {values.shape}")
+    if found.shape != (values.shape[0],) or found.dtype != bool:
+        raise InvalidArgument("found", f"must be a boolean array of shape ({values.shape[0]},)")
+    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
+        raise InvalidArgument("harmonics", f"must be an integer >= 1, not {harmonics!r}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise InvalidArgument("fps", f"must be positive, not {fps!r}")
+    if not np.all(np.isfinite(values[found])):
+        raise InvalidArgument("values", "must be finite where found")
+    columns = list(range(values.shape[1])) if rhythm_columns is None else list(rhythm_columns)
+    if not columns or any(not 0 <= c < values.shape[1] for c in columns):
+        raise InvalidArgument("rhythm_columns", f"must name columns of values (0..{values.shape[1] - 1})")
+    num = values.shape[0]
+    needed = 2 * (1 + 2 * harmonics)
+    if int(found.sum()) < needed:
+        raise InvalidArgument("found", f"has {int(found.sum())} found frame(s); a periodic fit of {harmonics} "
+                                       f"harmonic(s) needs {needed}")
+    times = np.arange(num) / float(fps)
+    duration = num / float(fps)
+    highest = min(float(max_frequency_hz), 0.25 * float(fps) / harmonics)
+    lowest = min(max(float(min_cycles), 0.5) / duration, highest)
+    grid = np.arange(lowest, highest + 1e-9, 1.0 / (8.0 * duration))
+    # Gross outliers first (a jump to the face, the other hand): beyond 3 robust standard deviations of
+    # the found frames' median in any column (a sinusoid's points lie within about one).
+    median = np.median(values[found], axis=0)
+    spread = 1.4826 * np.median(np.abs(values[found] - median), axis=0)
+    gross = np.any(np.abs(values - median) > 3.0 * np.maximum(spread, 1e-12), axis=1)
+    inliers = found & ~gross if int((found & ~gross).sum()) >= needed else found.copy()
+    for _ in range(max(1, int(iterations))):
+        y = values[inliers][:, columns]
+        t = times[inliers]
+        centred = y - y.mean(axis=0)
+        # the explained sum of squares of one sinusoid per candidate frequency (least squares with the mean)
+        best, best_gain = grid[0], -np.inf
+        for frequency in grid:
+            basis = _periodic_basis(t, frequency, 1)
+            solution, *_ = np.linalg.lstsq(basis, y, rcond=None)
+            gain = float(np.sum(centred ** 2) - np.sum((y - basis @ solution) ** 2))
+            if gain > best_gain:
+                best, best_gain = frequency, gain
+        basis = _periodic_basis(t, best, harmonics)
+        coefficients, *_ = np.linalg.lstsq(basis, values[inliers], rcond=None)
+        residual = np.linalg.norm(values - _periodic_basis(times, best, harmonics) @ coefficients, axis=1)
+        scale = 1.4826 * float(np.median(residual[inliers]))
+        keep = found & (residual <= outlier_threshold * max(scale, 1e-12))
+        if int(keep.sum()) < needed or np.array_equal(keep, inliers):
+            break
+        inliers = keep
+    fitted = _periodic_basis(times, best, harmonics) @ coefficients
+    spread = float(np.sum((values[inliers] - values[inliers].mean(axis=0)) ** 2))
+    unexplained = float(np.sum((values[inliers] - fitted[inliers]) ** 2))
+    explained = 1.0 - unexplained / spread if spread > 0 else 0.0
+    return PeriodicFit(float(best), int(harmonics), fitted, inliers, float(np.clip(explained, 0.0, 1.0)),
+                       coefficients, float(best * duration))
