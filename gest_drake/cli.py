@@ -280,6 +280,12 @@ def _run_observe(args: argparse.Namespace) -> int:
     if args.out:
         check_output_file(args.out, "out")
     result = observe(args.video, _perception(args), keep_mst=args.mst, progress=not args.json)
+    from gest_drake.observe import check_hand_found, face_fallback_line
+
+    check_hand_found(result, args.video)
+    fallback = face_fallback_line(result, args.video)
+    if fallback:
+        print(fallback, file=sys.stderr)
     if args.out:
         save_npz_atomic(args.out, **result)
     if args.json:
@@ -490,6 +496,11 @@ def _run_imitate(args: argparse.Namespace) -> int:
     finally:
         if knowledge is not None:
             knowledge.close()
+    from gest_drake.observe import face_fallback_line
+
+    fallback = face_fallback_line(result.observation, args.video)
+    if fallback:
+        print(fallback, file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_json()))
     else:

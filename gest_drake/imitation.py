@@ -403,6 +403,9 @@ def imitate(video, model, mode: Mode | str = TRAJECTORY, html: os.PathLike | str
     records, verdict = _observe_and_classify(first, meshcat is not None and not mode.plans_trajectory, progress)
     timings["observe"] = time.perf_counter() - started
     observation = observation_from_records(records, first.fps, first.image_size)
+    from gest_drake.observe import check_hand_found
+
+    check_hand_found(observation, video if isinstance(video, (str, os.PathLike)) else source.name)
     width, height = first.image_size
     X_WC, K = source_camera(source)
     from gest_drake.robot.kinematics import default_robot_base, load_arm_chain

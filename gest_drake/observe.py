@@ -17,7 +17,7 @@ from typing import Sequence
 import numpy as np
 
 from gest_drake.core.perception import PerceptionConfig
-from gest_drake.errors import InvalidArgument
+from gest_drake.errors import GestDrakeError, InvalidArgument
 
 
 def observe(source, perception: PerceptionConfig | None = None, seed: int | None = None, keep_mst: bool = False,
@@ -33,6 +33,29 @@ def observe(source, perception: PerceptionConfig | None = None, seed: int | None
     from gest_drake.diagrams import build_perception_diagram, run_perception
 
     return run_perception(build_perception_diagram(source, perception, seed), keep_mst=keep_mst, progress=progress)
+
+
+def check_hand_found(observation: dict, name) -> None:
+    """Raises GestDrakeError (one line naming ``name``) when the hand was found on no frame: a clip with no
+    person in view, or a colour model that does not match the hand (skin against a glove)."""
+    found = np.asarray(observation["found"], bool)
+    if not found.any():
+        raise GestDrakeError(f"no hand (no person) was found in {name} on any of its {found.size} frames: is a "
+                             "person with a bare hand (or, with --glove, the blue glove) in view?")
+
+
+def face_fallback_line(observation: dict, name) -> str | None:
+    """One line saying which fallback was used when the person's face was never found (the perception
+    chain reports the face per frame in ``body``, gest_drake.systems.perception; None when a face was found
+    or the chain reports none): the tracker's default skin colour, not calibrated on a face, and the
+    imitation's body unit from the hand's width."""
+    body = observation.get("body")
+    if body is None or np.asarray(body).size == 0:
+        return None
+    if np.any(np.asarray(body)[:, 0] > 0.5):
+        return None
+    return (f"{name}: no face found on any frame: the hand tracker used its default skin colour (not "
+            "calibrated on a face) and body units are the tracked hand's width")
 
 
 def observe_frames(frames: np.ndarray, fps: float, seed: int | None = None, name: str = "video", hand_config=None,

@@ -27,12 +27,17 @@ def _still_room(frames: int, width: int, height: int) -> np.ndarray:
     return np.clip(room.astype(int) + noise, 0, 255).astype(np.uint8)
 
 
-def test_frames_without_a_hand_give_not_found_and_zero_motion(tmp_path):
+def test_frames_without_a_hand_give_not_found_and_zero_motion(tmp_path, capsys):
+    from gest_drake.observe import observe_video
+
     video = tmp_path / "room.avi"
     write_video(video, _still_room(12, 160, 120), 30.0)
     out = tmp_path / "room.npz"
-    assert main(["observe", str(video), "--out", str(out)]) == 0
-    result = load_npz(out)
+    # The command says so in one line and writes nothing; the Python API gives the "not found" state.
+    assert main(["observe", str(video), "--out", str(out)]) == 2
+    assert f"no hand (no person) was found in {video} on any of its 12 frames" in _error_line(capsys)
+    assert not out.exists()
+    result = observe_video(video)
     assert not result["found"].any()
     for key in ("centroid", "area", "theta", "histogram"):
         assert np.all(np.isfinite(result[key])) and not result[key].any(), key
@@ -40,7 +45,9 @@ def test_frames_without_a_hand_give_not_found_and_zero_motion(tmp_path):
 
 def test_an_odd_size_video_plays(tmp_path):
     video = tmp_path / "odd.avi"
-    write_video(video, _still_room(6, 97, 61), 25.0)
+    room = _still_room(6, 97, 61)
+    room[:, 20:32, 50:60] = (224, 172, 140)  # a patch of skin: observe refuses a clip with no hand in it
+    write_video(video, room, 25.0)
     out = tmp_path / "odd.npz"
     assert main(["observe", str(video), "--out", str(out)]) == 0
     result = load_npz(out)
