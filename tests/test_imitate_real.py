@@ -139,6 +139,8 @@ def test_videos_of_odd_formats_are_observed(tmp_path, capsys, name, size, fps, f
     assert main(["observe", str(video), "--out", str(out)]) == 0, capsys.readouterr().err
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err
+    # a disc of skin is no face: the fallback is said in one line naming the file
+    assert f"{video}: no face found on any frame: the hand tracker used its default skin colour" in captured.err
     from gest_drake.store import load_npz
 
     seen = load_npz(out)

@@ -34,7 +34,7 @@ def test_frames_without_a_hand_give_not_found_and_zero_motion(tmp_path, capsys):
     write_video(video, _still_room(12, 160, 120), 30.0)
     out = tmp_path / "room.npz"
     # The command says so in one line and writes nothing; the Python API gives the "not found" state.
-    assert main(["observe", str(video), "--out", str(out)]) == 2
+    assert main(["observe", str(video), "--out", str(out), "--json"]) == 2  # --json: no progress bars
     assert f"no hand (no person) was found in {video} on any of its 12 frames" in _error_line(capsys)
     assert not out.exists()
     result = observe_video(video)
@@ -46,7 +46,8 @@ def test_frames_without_a_hand_give_not_found_and_zero_motion(tmp_path, capsys):
 def test_an_odd_size_video_plays(tmp_path):
     video = tmp_path / "odd.avi"
     room = _still_room(6, 97, 61)
-    room[:, 20:32, 50:60] = (224, 172, 140)  # a patch of skin: observe refuses a clip with no hand in it
+    for k in range(6):  # a moving patch of skin: observe refuses a clip with no hand in it
+        room[k, 20:32, 40 + 3 * k:50 + 3 * k] = (224, 172, 140)
     write_video(video, room, 25.0)
     out = tmp_path / "odd.npz"
     assert main(["observe", str(video), "--out", str(out)]) == 0
