@@ -284,7 +284,7 @@ def _run_observe(args: argparse.Namespace) -> int:
 
     check_hand_found(result, args.video)
     fallback = face_fallback_line(result, args.video)
-    if fallback:
+    if fallback and not args.json:  # --json: each frame's "body" says it
         print(fallback, file=sys.stderr)
     if args.out:
         save_npz_atomic(args.out, **result)
@@ -499,7 +499,7 @@ def _run_imitate(args: argparse.Namespace) -> int:
     from gest_drake.observe import face_fallback_line
 
     fallback = face_fallback_line(result.observation, args.video)
-    if fallback:
+    if fallback and not args.json:  # --json: "face_found"
         print(fallback, file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_json()))

@@ -78,6 +78,8 @@ class ImitationResult:
                    som_distance=self.som_distance, frames=self.frames, mode=self.mode,
                    joint_trajectory=self.joint_trajectory.tolist(), end_effector_px=self.end_effector_px.tolist(),
                    hand_found_fraction=float(np.mean(self.observation["found"])), html=self.html,
+                   face_found_fraction=(None if "body" not in self.observation else
+                                        float(np.mean(np.asarray(self.observation["body"])[:, 0] > 0.5))),
                    timings_s=self.timings_s, recognised_gesture=self.recognised_gesture or None,
                    recognised_gesture_name=GESTURES.name(self.recognised_gesture),
                    gesture_given=bool(self.gesture_given),

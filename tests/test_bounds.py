@@ -166,6 +166,8 @@ def test_observe_json_is_one_object_per_frame(tmp_path, capsys):
     video = tmp_path / "room.avi"
     room = np.full((7, 48, 64, 3), (70, 150, 90), np.uint8)
     room[:, 10:20, 10:30] = (120, 120, 120)
+    for k in range(7):  # a moving patch of skin: observe refuses a clip with no hand in it
+        room[k, 28:36, 20 + 2 * k:26 + 2 * k] = (224, 172, 140)
     write_video(video, room, 20.0)
     assert main(["observe", str(video), "--json"]) == 0
     captured = capsys.readouterr()
@@ -174,7 +176,7 @@ def test_observe_json_is_one_object_per_frame(tmp_path, capsys):
     records = [json.loads(line) for line in lines]
     assert [r["frame"] for r in records] == list(range(7))
     assert [r["time_s"] for r in records] == pytest.approx(np.arange(7) / 20.0)
-    assert all(len(r["theta"]) == 6 and len(r["histogram"]) == 36 and r["found"] is False for r in records)
+    assert all(len(r["theta"]) == 6 and len(r["histogram"]) == 36 and isinstance(r["found"], bool) for r in records)
 
 
 def test_a_bar_off_a_terminal_writes_a_few_plain_lines():

@@ -43,11 +43,14 @@ def _no_temps(folder: Path) -> list[Path]:
 
 
 def _room_video(path: Path, frames: int = 8) -> Path:
-    """A short colour video of a still room (no hand): quick to observe."""
+    """A short colour video of a room with a moving patch of skin (observe refuses a clip with no hand in
+    it): quick to observe."""
     rng = np.random.default_rng(3)
     room = np.empty((frames, 64, 80, 3), np.uint8)
     room[:] = (70, 150, 90)
     room[:, 20:30, 20:40] = (120, 120, 120)
+    for k in range(frames):
+        room[k, 36:46, 30 + 2 * k:38 + 2 * k] = (224, 172, 140)
     write_video(path, np.clip(room.astype(int) + rng.integers(-3, 4, room.shape), 0, 255).astype(np.uint8), 30.0)
     return path
 

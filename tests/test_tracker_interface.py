@@ -120,7 +120,12 @@ def test_glove_is_tracked_only_with_the_glove_model(tmp_path, capsys):
     rates = {}
     for flag in ([], ["--glove"]):
         out = tmp_path / f"obs{len(flag)}.npz"
-        assert main(["observe", str(video), "--out", str(out)] + flag) == 0
+        status = main(["observe", str(video), "--out", str(out)] + flag)
+        if status == 2 and not flag:  # the skin model found no hand at all: one line saying so
+            assert "no hand (no person) was found" in capsys.readouterr().err
+            rates[False] = 0.0
+            continue
+        assert status == 0
         with np.load(out) as observed:
             rates[bool(flag)] = observed["found"][visible].mean()
             if flag:
