@@ -155,3 +155,49 @@ def test_perception_diagram_tracks_as_the_tracker_does():
     found = np.asarray(observed["found"], bool)
     assert found.tolist() == [o.found for o in direct]
     np.testing.assert_allclose(np.asarray(observed["centroid"])[found], np.array([o.centroid for o in direct])[found])
+
+
+class _CountingDetector:
+    """Stands in for the Haar detector: records each call's (frame index, near, thorough), finds nothing."""
+
+    def __init__(self):
+        self.calls = []
+
+    def detect(self, frame, near=None, thorough=True):
+        self.calls.append((near, thorough))
+        return None
+
+
+def test_handed_over_face_search_is_not_repeated_and_retries_are_spaced():
+    from gest_drake.core.hand import HandConfig, HandTracker
+
+    frame = np.full((120, 160, 3), (40, 90, 160), np.uint8)
+    searched_frames = {}
+    for handed_over in (False, True):
+        tracker = HandTracker(HandConfig())
+        detector = _CountingDetector()
+        tracker._face_detector = detector
+        state = tracker.initial_state(None, True) if handed_over else tracker.initial_state()
+        frames = []
+        for k in range(100):
+            before = len(detector.calls)
+            _, state = tracker.step(frame, state)
+            if len(detector.calls) > before:
+                frames.append(k)
+        searched_frames[handed_over] = (frames, [thorough for _, thorough in detector.calls])
+    # no face: searches at 0, 30, 90 (the wait grows), the first with both cascades, retries with one;
+    # handed over (the working view searched frame 0 already), frame 0 is not searched again
+    assert searched_frames[False] == ([0, 30, 90], [True, False, False])
+    assert searched_frames[True] == ([30, 90], [False, False])
+
+
+@pytest.mark.skipif(not (REAL / "2m_Clear" / "clip_0.avi").is_file(), reason=real_data_missing("dynamic-gestures"))
+def test_a_handed_over_face_is_searched_near_and_calibrates():
+    from gest_drake.core.hand import HandTracker
+
+    frames = read_video(REAL / "2m_Clear" / "clip_0.avi")[:2]
+    face = FaceDetector().detect(frames[0])
+    tracker = HandTracker()
+    _, state = tracker.step(frames[0], tracker.initial_state(face, True))
+    assert state.calibrations == 1 and state.face is not None and state.face_searched == 0
+    assert abs(state.face.centre[0] - face.centre[0]) < 3 and abs(state.face.centre[1] - face.centre[1]) < 3
