@@ -40,9 +40,11 @@ FORMAT = "gest-drake-model"
 # 3: the default preset's per-take features changed (path anisotropy, path descriptors weighted twice), so
 # a default-preset folder of version 1 or 2 holds a classifier of other features and is refused; a
 # paper-preset one (SNN pulse sums only, unchanged) still loads.
-FORMAT_VERSION = 3
+# 4: the default preset's take features per second (rotation, speed; the SNN on its 30 Hz clock) and
+# its classifier trained on the dataset's negatives too; a default-preset folder of version 3 is refused.
+FORMAT_VERSION = 4
 OLDEST_READABLE_VERSION = 1
-OLDEST_READABLE_DEFAULT_VERSION = 3
+OLDEST_READABLE_DEFAULT_VERSION = 4
 MANIFEST = "manifest.json"
 KNOWLEDGE_FILE = "knowledge.sqlite"
 # Sigma grid of the default preset's grouped cross-validation (features are standardised, so sigma is in
@@ -165,7 +167,8 @@ class GestureModel:
     def pulses(self, observation: dict) -> np.ndarray:
         """The SNN's pulses (T x 25) over an observation."""
         return self.recogniser.snn.run(observation["centroid"], np.asarray(observation["found"], bool),
-                                       tuple(int(v) for v in observation["image_size"]))
+                                       tuple(int(v) for v in observation["image_size"]),
+                                       fps=float(observation["fps"]))
 
     def take_features(self, observation: dict) -> np.ndarray:
         return take_features(self.preset, observation_hand_state(observation), observation["direction"],
@@ -201,6 +204,15 @@ class GestureModel:
             raise InvalidArgument("dataset", "has no training takes")
         if not (len(observations) == len(joint_angles) == len(labels)):
             raise InvalidArgument("labels", "must give one label and one joint-angle array per observation")
+        all_observations, all_labels = list(observations), [int(g) for g in labels]
+        # Negatives (label 0: motions that are none of the gestures) train the classifier only: the
+        # visuo-motor maps and the SNN's weights learn the gestures, as without them.
+        gesture_takes = [k for k, g in enumerate(all_labels) if g != 0]
+        if not gesture_takes:
+            raise InvalidArgument("labels", "must hold at least one gesture (1-4), not only negatives (0)")
+        observations = [all_observations[k] for k in gesture_takes]
+        joint_angles = [joint_angles[k] for k in gesture_takes]
+        labels = [all_labels[k] for k in gesture_takes]
         X = [observation_frame_features(preset, o) for o in observations]
         for x, q, o in zip(X, joint_angles, observations):
             if len(x) != len(q):
@@ -228,12 +240,15 @@ class GestureModel:
         if len(sizes) != 1:
             raise InvalidArgument("dataset", f"mixes image sizes {sorted(sizes)}; train on one size")
         image_size = sizes.pop()
-        snn = SpikingGrid().fit([(o["centroid"], np.asarray(o["found"], bool)) for o in observations], image_size)
+        snn = SpikingGrid(clock_hz=preset.snn_clock_hz).fit(
+            [(o["centroid"], np.asarray(o["found"], bool)) for o in observations], image_size,
+            fps=[float(o["fps"]) for o in observations])
         recogniser = GestureRecogniser(preset, snn, None)  # type: ignore[arg-type]
         model = cls(preset, grnn, recogniser, gesture_grnns=gesture_grnns)
-        recogniser.som = model.fit_classifier(observations, labels, seed, clip_observations, clip_labels)
+        recogniser.som = model.fit_classifier(all_observations, all_labels, seed, clip_observations, clip_labels)
         side = recogniser.som.rows
         model.info = dict(info or {}, image_size=list(image_size), frames=int(len(X)), takes=len(observations),
+                          negative_takes=len(all_observations) - len(observations),
                           grnn_sigma=float(sigma), grnn_cv_mse={str(k): float(v) for k, v in scores.items()},
                           gesture_grnn_sigma=gesture_sigmas,
                           som=dict(rows=side, cols=side, seed=int(seed)))
@@ -290,7 +305,7 @@ class GestureModel:
         preset = preset_of(manifest["preset"])
         try:
             grnn = grnn_from_arrays(load_npz(folder / "grnn.npz"))
-            snn = SpikingGrid()
+            snn = SpikingGrid(clock_hz=preset.snn_clock_hz)
             snn.weights_ = _array(load_npz(folder / "snn.npz"), "weights", folder / "snn.npz", (25, 25))
             som = som_from_arrays(load_npz(folder / "som.npz"), folder / "som.npz")
             gesture_grnns = {int(g): grnn_from_arrays(load_npz(folder / _gesture_grnn_file(int(g))))

@@ -13,6 +13,8 @@ from gest_drake.core.gestures import GESTURES, UNIDENTIFIED
 from gest_drake.core.presets import DEFAULT, Preset, preset_of
 from gest_drake.errors import GestDrakeError, InvalidArgument
 
+NEGATIVE = "none"  # a negative take's gesture in a dataset's manifest (gest_drake.demonstrator.negatives.NONE)
+
 
 @dataclass
 class DatasetTakes:
@@ -27,7 +29,7 @@ class DatasetTakes:
 
     @property
     def labels(self) -> list[int]:
-        """The gesture id of each take, UNIDENTIFIED (0) for random motion."""
+        """The gesture id of each take, UNIDENTIFIED (0) for random motion and the negatives."""
         return [entry["gesture"] if entry["gesture"] in GESTURES else UNIDENTIFIED for entry in self.entries]
 
     def video_paths(self) -> list[Path]:
@@ -57,6 +59,10 @@ def check_take_lengths(takes: DatasetTakes, observations: list[dict], joint_angl
 def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = True) -> DatasetTakes:
     """The complete takes of ``split`` ("train" or "validation") of a dataset folder.
 
+    ``gestures_only``: the takes of gestures and the negatives (``--negatives``: motions that are none
+    of the four, label 0, which teach the classifier to say unidentified), not random motion; False:
+    every take.
+
     Raises:
         GestDrakeError / InvalidArgument: not a dataset, or no such takes (an empty dataset).
     """
@@ -65,7 +71,7 @@ def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = 
     dataset = Path(dataset)
     manifest = read_manifest(dataset)
     entries = [entry for entry in manifest["takes"] if entry["split"] == split
-               and (not gestures_only or entry["gesture"] in GESTURES)]
+               and (not gestures_only or entry["gesture"] in GESTURES or entry["gesture"] == NEGATIVE)]
     missing = [entry["id"] for entry in entries if not is_take_complete(dataset, entry["id"])]
     if missing:
         raise GestDrakeError(f"{dataset} is not complete (take {missing[0]} and {len(missing) - 1} more are "

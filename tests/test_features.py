@@ -31,18 +31,20 @@ def _zeros(T, n):
 
 
 def test_rotation_of_a_circle_is_its_signed_angular_step():
-    # cross(a - m, b - m) / (var x + var y) = r^2 sin(omega) / r^2 for a circle sampled over whole turns.
+    # cross(a - m, b - m) / (var x + var y) = r^2 sin(omega) / r^2 per frame for a circle sampled over
+    # whole turns; the features are per second: times fps.
     T = int(round(4 * 2 * np.pi / 0.2))
-    for ccw in (True, False):
-        hand = _circle(T=T, omega=2 * np.pi * 4 / T, ccw=ccw)
-        f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=30.0)
-        anisotropy, rotation, size_var, extent, speed = f[PATH]
-        omega = 2 * np.pi * 4 / T
-        assert rotation == pytest.approx(np.sin(omega) * (1 if ccw else -1), rel=1e-9)
-        assert abs(anisotropy) < 1e-9 and size_var == pytest.approx(0.0, abs=1e-9)
-        # extent sqrt(var x + var y) = r; mean s = sqrt(area); both divided by the image height.
-        assert extent == pytest.approx(20.0 / np.sqrt(150.0), rel=1e-9)
-        assert speed == pytest.approx(2 * 20.0 * np.sin(omega / 2) / np.sqrt(150.0), rel=1e-9)
+    for fps in (30.0, 12.5):
+        for ccw in (True, False):
+            hand = _circle(T=T, omega=2 * np.pi * 4 / T, ccw=ccw)
+            f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=fps)
+            anisotropy, rotation, size_var, extent, speed = f[PATH]
+            omega = 2 * np.pi * 4 / T
+            assert rotation == pytest.approx(fps * np.sin(omega) * (1 if ccw else -1), rel=1e-9)
+            assert abs(anisotropy) < 1e-9 and size_var == pytest.approx(0.0, abs=1e-9)
+            # extent sqrt(var x + var y) = r; mean s = sqrt(area); both divided by the image height.
+            assert extent == pytest.approx(20.0 / np.sqrt(150.0), rel=1e-9)
+            assert speed == pytest.approx(fps * 2 * 20.0 * np.sin(omega / 2) / np.sqrt(150.0), rel=1e-9)
 
 
 def test_anisotropy_and_size_variation_by_hand():
@@ -61,7 +63,7 @@ def test_anisotropy_and_size_variation_by_hand():
     assert path[0] == pytest.approx((x.std() - y.std()) / side.mean(), rel=1e-6)
     assert path[0] > 1.5
     assert path[2] == pytest.approx(side.std() / side.mean(), rel=1e-9)
-    assert abs(path[1]) < 0.02   # barely turning
+    assert abs(path[1]) < 0.02 * 30   # barely turning (radians per second at 30 fps)
 
 
 def test_anisotropy_of_a_hand_that_hardly_moves_is_small():
@@ -178,3 +180,43 @@ def test_smoothing_is_the_exponential_moving_average_by_hand():
     np.testing.assert_array_equal(smooth_joint_angles(q, 1.0), q)
     with pytest.raises(InvalidArgument, match="alpha"):
         smooth_joint_angles(q, 0.0)
+
+
+def test_the_same_motion_at_15_30_and_60_fps_gives_the_same_take_features():
+    # A hand circling counterclockwise at 0.8 Hz for 3 s while its size swings, filmed at three frame
+    # rates: the path descriptors are per second and the SNN steps on its own 30 Hz clock, so the take
+    # features agree. Tolerance 3% (relative; the pulse rates: 5% of their sum, a pulse or two of 90
+    # steps on a threshold's edge): per frame the hand
+    # moves along a chord of the circle, sin(w) / w and 2 sin(w/2) / w short of the arc (1.8% for the
+    # angular step at 15 fps), and the SNN sees chord positions between frames.
+    from gest_drake.core.snn import SpikingGrid
+
+    def features_at(fps):
+        t = np.arange(int(round(3.0 * fps))) / fps
+        angle = 2 * np.pi * 0.8 * t
+        side = 12 + 2 * np.sin(2 * np.pi * 0.4 * t)
+        hand = np.column_stack([np.ones_like(t), 30 * np.cos(angle) - 10, 25 * np.sin(angle), side ** 2])
+        snn = SpikingGrid(clock_hz=30.0)
+        pulses = snn.run(hand[:, 1:3], np.ones(len(t), bool), (160, 120), fps=fps)
+        return take_features("default", hand, _zeros(len(t), 12), _zeros(len(t), 36), pulses, 120, fps)
+
+    reference = features_at(30.0)
+    assert reference[PATH][1] > 3.0  # counterclockwise, about 2 pi 0.8 = 5 rad/s
+    for fps in (15.0, 60.0):
+        f = features_at(fps)
+        np.testing.assert_allclose(f[PATH], reference[PATH], rtol=0.03, atol=1e-9)
+        assert np.abs(f[:25] - reference[:25]).sum() <= 0.05 * reference[:25].sum()
+        np.testing.assert_allclose(f[RHYTHM], reference[RHYTHM], atol=0.03)
+    # the paper preset's per-frame pulses are not per second: its SNN sees a 15 fps video otherwise
+    assert not np.allclose(take_features("paper", *_paper_inputs(15.0)), take_features("paper", *_paper_inputs(30.0)),
+                           atol=0.02)
+
+
+def _paper_inputs(fps):
+    from gest_drake.core.snn import SpikingGrid
+
+    t = np.arange(int(round(3.0 * fps))) / fps
+    angle = 2 * np.pi * 0.8 * t
+    hand = np.column_stack([np.ones_like(t), 30 * np.cos(angle) - 10, 25 * np.sin(angle), np.full_like(t, 144.0)])
+    pulses = SpikingGrid().run(hand[:, 1:3], np.ones(len(t), bool), (160, 120))
+    return hand, _zeros(len(t), 12), _zeros(len(t), 36), pulses, 120, fps

@@ -217,3 +217,74 @@ def test_partial_fit_continues_and_fit_restarts():
 def test_bad_input_is_invalid_argument(call):
     with pytest.raises(InvalidArgument):
         call(SpikingGrid())
+
+
+# ---------------------------------------------------------------------------------------- the clock
+
+def _circle_at(fps: float, seconds: float = 3.0, hz: float = 0.8) -> np.ndarray:
+    t = np.arange(int(round(seconds * fps))) / fps
+    return np.stack([50 * np.cos(2 * np.pi * hz * t) - 20, 40 * np.sin(2 * np.pi * hz * t)], axis=1)
+
+
+def test_clock_at_the_video_rate_is_the_per_frame_network_bit_for_bit():
+    path = _circle_at(30.0)
+    found = np.ones(len(path), bool)
+    found[10:14] = False
+    weights = SpikingGrid().fit([(path, np.ones(len(path), bool))], SIZE).weights_
+    clocked = SpikingGrid(clock_hz=30.0)
+    np.testing.assert_array_equal(clocked.run(path, found, SIZE, weights, fps=30.0),
+                                  SpikingGrid().run(path, found, SIZE, weights))
+    np.testing.assert_array_equal(SpikingGrid(clock_hz=30.0).fit([(path, found)], SIZE, fps=30.0).weights_,
+                                  SpikingGrid().fit([(path, found)], SIZE).weights_)
+
+
+def test_the_same_motion_at_15_20_and_60_fps_fires_at_the_same_rates():
+    # Tolerance: at 15 and 20 fps the steps between frames see interpolated (chord) positions and the
+    # last step of the take falls a little earlier; the rates of 25 neurons differ by at most 5% of
+    # their sum (measured: 2%; 60 fps steps every other frame: the 30 fps positions, 0%).
+    clocked = SpikingGrid(clock_hz=30.0)
+    weights = clocked.fit([(_circle_at(30.0), np.ones(90, bool))], SIZE, fps=30.0).weights_
+    reference = clocked.pulse_rates(_circle_at(30.0), np.ones(90, bool), SIZE, weights, fps=30.0)
+    assert reference.sum() > 0.5
+    for fps in (15.0, 20.0, 60.0):
+        path = _circle_at(fps)
+        rates = clocked.pulse_rates(path, np.ones(len(path), bool), SIZE, weights, fps=fps)
+        assert np.abs(rates - reference).sum() <= 0.05 * reference.sum(), fps
+    # without the clock (the paper's network) 15 fps fires at other rates: the test can tell
+    per_frame = SpikingGrid()
+    slow = per_frame.pulse_rates(_circle_at(15.0), np.ones(45, bool), SIZE, weights)
+    assert np.abs(slow - per_frame.pulse_rates(_circle_at(30.0), np.ones(90, bool), SIZE, weights)).sum() \
+        > 0.05 * reference.sum()
+
+
+def test_frame_by_frame_clock_steps_give_the_offline_pulses():
+    rng = np.random.default_rng(3)
+    clocked = SpikingGrid(clock_hz=30.0).fit([(_circle_at(30.0), np.ones(90, bool))], SIZE, fps=30.0)
+    for fps in (12.0, 20.0, 45.0):
+        path = _circle_at(fps)
+        found = rng.random(len(path)) > 0.25
+        path[~found] = np.nan
+        offline = clocked.run(path, found, SIZE, fps=fps)
+        state, previous, online = clocked.initial_state(), (False, np.zeros(2)), []
+        for k in range(len(path)):
+            state, pulses = clocked.step_frame(state, k, fps, previous, path[k], found[k], SIZE, clocked.weights_)
+            online.append(pulses)
+            previous = (found[k], path[k])
+        np.testing.assert_array_equal(np.array(online), offline)
+        assert offline.sum() > 0
+
+
+def test_clock_steps_interpolate_between_frames():
+    from gest_drake.core.snn import clock_steps, step_count
+
+    path = np.array([[0.0, 0.0], [10.0, 20.0], [20.0, 0.0]])
+    positions, found, frames = clock_steps(path, np.array([True, True, False]), fps=15.0, clock_hz=30.0)
+    # steps at 0, 1/30, 2/30, 3/30 and 4/30 s; frames at 0, 1/15 and 2/15 s: step 1 halfway from frame 0
+    # to frame 1 (interpolated), step 3 halfway from frame 1 to the undetected frame 2 (half way or more:
+    # the later frame's detection, none)
+    assert step_count(3, 15.0, 30.0) == 5
+    np.testing.assert_array_equal(frames, [0, 1, 1, 2, 2])
+    np.testing.assert_allclose(positions[:3], [[0, 0], [5, 10], [10, 20]])
+    np.testing.assert_array_equal(found, [True, True, True, False, False])
+    with pytest.raises(InvalidArgument, match="fps"):
+        SpikingGrid(clock_hz=30.0).run(path, np.ones(3, bool), SIZE)

@@ -18,9 +18,9 @@ Per take (SOM input, seed 001 section 2.2):
 - ``paper``: the SNN's pulse sums divided by the number of frames (25).
 - ``default``: the pulse sums (25), the direction distribution of the whole take (12), the MST
   pattern-angle distribution (12) and five path descriptors: anisotropy (std x - std y) / mean(s),
-  rotation (the mean signed angular step of the hand about the path's centre, radians per frame,
+  rotation (the mean signed angular step of the hand about the path's centre, radians per second,
   positive counterclockwise), size variation std(s) / mean(s) and path extent sqrt(var x + var y) /
-  mean(s) with s = sqrt(area), and the mean speed |dG| / mean(s) per frame; and the rhythm of the motion: the power
+  mean(s) with s = sqrt(area), and the mean speed |dG| / mean(s) per second; and the rhythm of the motion: the power
   spectrum of the centred hand path and size (x, y, s) at 0.2-3.0 Hz, summed in 6 bands and divided
   by the total, and the share of the power within 0.2 Hz of the strongest frequency (7). The four
   gestures are periodic with one rhythm; random motion spreads its power, so the rhythm features
@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gest_drake.core.presets import PRESETS, Preset, preset_of
+from gest_drake.core.snn import step_count
 from gest_drake.errors import InvalidArgument
 
 N_HISTOGRAM = 36
@@ -112,7 +113,7 @@ def frame_features(preset: Preset | str, histogram: np.ndarray, direction: np.nd
 _FIELDS = (
     ("frames", 1), ("found", 1), ("sum_xy", 2), ("sum_sq", 3), ("sum_s", 1), ("sum_s2", 1),
     ("pairs", 1), ("sum_cross", 1), ("sum_from", 2), ("sum_to", 2), ("sum_step", 1),
-    ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 3),
+    ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 3), ("fps", 1),
     # Running Fourier sums over found frames: sum of (x, y, s) e^{-i w t} and of e^{-i w t}, re and im.
     ("fourier_re", 4 * len(SPECTRUM_HZ)), ("fourier_im", 4 * len(SPECTRUM_HZ)),
 )
@@ -184,13 +185,18 @@ class TakeSums:
         v[_SLICES["direction"]] += direction.sum(axis=0)
         v[_SLICES["angles"]] += angles.sum(axis=0)
         v[_SLICES["pulses"]] += pulses.sum(axis=0)
+        v[_SLICES["fps"]] = float(fps)
         return TakeSums(v)
 
     def features(self, preset: Preset | str) -> np.ndarray:
         """The SOM input of the take so far (module doc), float64, never NaN."""
+        preset = check_preset(preset)
         frames = max(self["frames"][0], 1.0)
-        pulses = self["pulses"] / frames
-        if check_preset(preset).paper_features:
+        if preset.snn_clock_hz is None or self["fps"][0] <= 0:
+            pulses = self["pulses"] / frames
+        else:  # per step of the network's clock (gest_drake.core.snn): at 30 fps a step is a frame
+            pulses = self["pulses"] / max(step_count(int(frames), self["fps"][0], preset.snn_clock_hz), 1)
+        if preset.paper_features:
             return pulses
         return np.concatenate([pulses, _distribution(self["direction"]), _distribution(self["angles"]),
                                self._path_descriptors(), self._rhythm()])
@@ -227,13 +233,16 @@ class TakeSums:
             centred = (self["sum_cross"][0] - (mean[0] * sum_b[1] - mean[1] * sum_b[0])
                        - (sum_a[0] * mean[1] - sum_a[1] * mean[0]))
             rotation = centred / (pairs * (var_x + var_y))
+        # per second: consecutive found frames are 1 / fps apart
+        fps = self["fps"][0]
+        rotation = rotation * fps
         mean_s = self["sum_s"][0] / n
         var_s = self["sum_s2"][0] / n - mean_s ** 2
         # E[s^2] - E[s]^2 cancels to rounding noise (~1e-16 mean^2) for a constant size: call that zero.
         var_s = var_s if var_s > 1e-12 * mean_s ** 2 else 0.0
         if mean_s <= tiny:
             return np.array([0.0, rotation, 0.0, 0.0, 0.0])
-        step = self["sum_step"][0] / pairs if pairs else 0.0
+        step = self["sum_step"][0] / pairs * fps if pairs else 0.0
         # Anisotropy in hand sizes, not the scale-free log(std x / std y) of earlier versions: that ratio of
         # two tiny spreads is noise for a hand that hardly moves across the image (closer/away: its
         # standard deviation over the default dataset's training takes was 0.85, fanning's 0.26), and it

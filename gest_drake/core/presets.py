@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from gest_drake.core.snn import CLOCK_HZ
 from gest_drake.errors import InvalidArgument
 
 
@@ -26,6 +27,8 @@ class Preset:
         grnn_sigma: the GRNN's fixed smoothing factor, or None to choose it by grouped cross-validation.
         gesture_grnns: also fit one GRNN per gesture, used once the classifier recognises it.
         visuomotor_smoothing: factor a of the moving average of the GRNN's joint angles (1: none).
+        snn_clock_hz: steps per second of the SNN's own clock (gest_drake.core.snn: the same motion at any
+            frame rate gives the same pulses), or None for one step per video frame (seed 001).
     """
 
     name: str
@@ -34,6 +37,7 @@ class Preset:
     grnn_sigma: float | None
     gesture_grnns: bool
     visuomotor_smoothing: float
+    snn_clock_hz: float | None = None
 
     def __str__(self) -> str:
         return self.name
@@ -64,7 +68,7 @@ DEFAULT = Preset("default", "the papers' features plus motion, position, size, p
                  # a = 0.3, a 3-frame time constant at 30 fps: on 20 validation takes of the default
                  # dataset it raised the visuo-motor indicator mean from 60 to 82 (0.5: 75, 0.2: 83,
                  # at the price of more lag)
-                 visuomotor_smoothing=0.3)
+                 visuomotor_smoothing=0.3, snn_clock_hz=CLOCK_HZ)
 PAPER = Preset("paper", "Eq. 4 histogram, GRNN sigma 1 and the SOM on the SNN pulse sums, as in the papers",
                paper_features=True, grnn_sigma=1.0,  # seed 000 sec. 2.2.3: "a smoothing factor of 1"
                gesture_grnns=False, visuomotor_smoothing=1.0)  # the raw per-frame output (seed 000)

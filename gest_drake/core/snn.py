@@ -26,6 +26,17 @@ origin at the image centre, pixels; see gest_drake.core.camera), and the grid ce
 of the 5 x 5 cells that tile the image, so 160 x 120 and 320 x 240 give bit for bit the same pulses for the
 same (scaled) path.
 
+The network's clock (ours, issue 14: the same motion filmed at 15 and at 60 fps gives the same pulses).
+Seed 001 steps the network once per detection, i.e. once per video frame, so its dynamics (membrane leak,
+refractory trace, Hebbian window) last a number of *frames*; the paper preset keeps that
+(``clock_hz=None``). The default preset's network steps on a clock of its own, ``CLOCK_HZ`` = 30 steps per
+second whatever the video's frame rate, so every constant above is per 1/30 s: a membrane time constant
+of -1 / (30 ln 0.7) = 0.093 s, a refractory one of 0.028 s. Step j is at time j / 30 s; it is taken when
+the first frame at or after it arrives (frame k at k / fps), with the hand position interpolated linearly
+between that frame and the one before (:func:`clock_steps`; found when both are found, else the nearer
+frame's detection). At 30 fps every step is a frame and the position that frame's own: the per-frame
+network, bit for bit; at 60 fps every other frame is stepped, at 15 fps two steps per frame.
+
 Neuron order: i = 5 * row + column, row 0 at the top of the image (largest y), column 0 at the left
 (smallest x), i.e. the order in which the grid reads on screen.
 
@@ -55,6 +66,93 @@ from gest_drake.errors import InvalidArgument
 GRID_ROWS = 5
 GRID_COLUMNS = 5
 N_NEURONS = GRID_ROWS * GRID_COLUMNS
+# Ours: steps per second of the default preset's network (module docstring): the synthetic default
+# dataset's frame rate, where a step is a frame.
+CLOCK_HZ = 30.0
+_EPS = 1e-9  # slack of the step/frame comparisons (j fps / clock is exact for whole rates; it guards the rest)
+
+
+def _check_rate(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
+        raise InvalidArgument(name, f"must be a positive number of frames per second, not {value!r}")
+    return float(value)
+
+
+def step_count(frames: int, fps: float, clock_hz: float) -> int:
+    """Number of clock steps in ``frames`` frames at ``fps``: steps j = 0, 1, ... with j / clock_hz at or
+    before the last frame's time (frames - 1) / fps; 0 for no frames."""
+    if frames <= 0:
+        return 0
+    return int(np.floor((frames - 1) * float(clock_hz) / float(fps) + _EPS)) + 1
+
+
+def frame_of_steps(steps: np.ndarray, fps: float, clock_hz: float) -> np.ndarray:
+    """The frame that takes each clock step: the first frame at or after its time, ceil(j fps / clock)."""
+    u = np.asarray(steps, dtype=float) * float(fps) / float(clock_hz)
+    return np.maximum(np.ceil(u - _EPS), 0).astype(int)
+
+
+def steps_of_frame(frame: int, fps: float, clock_hz: float) -> np.ndarray:
+    """The clock steps frame ``frame`` takes (those whose first frame at or after them it is), ascending."""
+    if frame == 0:
+        return np.zeros(1, dtype=int)
+    first = step_count(frame, fps, clock_hz)      # the steps taken by frames 0 .. frame - 1
+    return np.arange(first, step_count(frame + 1, fps, clock_hz))
+
+
+def _weights(steps: np.ndarray, frames: np.ndarray, fps: float, clock_hz: float) -> np.ndarray:
+    # The share of the way from frame k - 1 to frame k at which each step lies (1: at frame k itself).
+    u = np.asarray(steps, dtype=float) * float(fps) / float(clock_hz)
+    return np.where(frames == 0, 1.0, u - (frames - 1))
+
+
+def _interpolate(w, previous_found, previous_xy, found, xy):
+    """Hand positions and found flags at steps a share ``w`` of the way from the previous frame to the
+    taking one: interpolated where both are found, else the nearer frame's detection (if any)."""
+    w = np.asarray(w, dtype=float)
+    exact = w >= 1.0 - _EPS
+    both = ~exact & previous_found & found
+    use_previous = ~exact & ~both & previous_found & (w < 0.5)
+    use_this = ~both & ~use_previous & found & (exact | (w >= 0.5))
+    positions = np.zeros((len(w), 2))
+    positions[use_this] = np.broadcast_to(xy, (len(w), 2))[use_this]
+    positions[use_previous] = np.broadcast_to(previous_xy, (len(w), 2))[use_previous]
+    if np.any(both):
+        wb = w[both][:, None]
+        positions[both] = ((1.0 - wb) * np.broadcast_to(previous_xy, (len(w), 2))[both]
+                           + wb * np.broadcast_to(xy, (len(w), 2))[both])
+    return positions, both | use_previous | use_this
+
+
+def clock_steps(hand_path: np.ndarray, found: np.ndarray, fps: float, clock_hz: float):
+    """The hand at every clock step of a video (module docstring), from its per-frame positions.
+
+    Args:
+        hand_path: (T, 2) positions (NaN allowed where not found); found: (T,) booleans.
+        fps, clock_hz: the video's frame rate and the network's.
+
+    Returns:
+        (positions (J, 2), found (J,), frame (J,): the frame that takes each step), J = step_count(T).
+    """
+    hand_path = np.asarray(hand_path, dtype=float)
+    found = np.asarray(found, bool)
+    steps = np.arange(step_count(len(hand_path), fps, clock_hz))
+    frames = frame_of_steps(steps, fps, clock_hz)
+    before = np.maximum(frames - 1, 0)
+    positions, step_found = _interpolate(_weights(steps, frames, fps, clock_hz), found[before],
+                                         hand_path[before], found[frames], hand_path[frames])
+    return positions, step_found, frames
+
+
+def frame_clock_steps(frame: int, fps: float, clock_hz: float, previous_found: bool, previous_xy, found: bool, xy):
+    """The hand at the clock steps frame ``frame`` takes (what :func:`clock_steps` gives for them), for a
+    network fed frame by frame: (positions (n, 2), found (n,)), n = 0, 1, 2 ..."""
+    steps = steps_of_frame(int(frame), fps, clock_hz)
+    frames = np.full(len(steps), int(frame))
+    xy = np.asarray(xy, dtype=float)
+    previous_xy = np.asarray(previous_xy, dtype=float)
+    return _interpolate(_weights(steps, frames, fps, clock_hz), np.full(len(steps), bool(previous_found)),
+                        previous_xy[None], np.full(len(steps), bool(found)), xy[None])
 
 
 @dataclass(frozen=True)
@@ -197,13 +295,32 @@ class SpikingGrid:
 
     Args:
         config: the model's constants; ``SNNConfig()`` when None.
+        clock_hz: steps per second of the network's own clock (module docstring; the default preset's:
+            ``CLOCK_HZ``), or None for one step per frame (seed 001, the paper preset). With a clock,
+            :meth:`run`, :meth:`fit` and the rest need the video's ``fps``.
 
     Attributes:
         weights_: (25, 25) lateral weights w_ij (from neuron j to neuron i) learned by :meth:`fit`.
     """
 
-    def __init__(self, config: SNNConfig | None = None):
+    def __init__(self, config: SNNConfig | None = None, clock_hz: float | None = None):
         self.config = config
+        self.clock_hz = None if clock_hz is None else _check_rate("clock_hz", clock_hz)
+
+    def _steps(self, hand_path, found, fps):
+        """(positions, found, frame of each step) the network steps through: the frames themselves without
+        a clock, the clock's steps with one."""
+        if self.clock_hz is None:
+            return hand_path, found, None
+        if fps is None:
+            raise InvalidArgument("fps", f"is needed: the network steps at {self.clock_hz:g} Hz")
+        hand_path, found = _check_path(hand_path, found)
+        return clock_steps(hand_path, found, _check_rate("fps", fps), self.clock_hz)
+
+    def steps_in(self, frames: int, fps: float | None = None) -> int:
+        """How many steps the network takes over ``frames`` frames (``frames`` itself without a clock)."""
+        return int(frames) if self.clock_hz is None else step_count(int(frames), _check_rate("fps", fps),
+                                                                     self.clock_hz)
 
     @property
     def _config(self) -> SNNConfig:
@@ -278,6 +395,32 @@ class SpikingGrid:
         new = self._advance(state, self.input_currents(hand_xy, bool(found), image_size), weights)
         return new, new.pulses.copy()
 
+    def step_frame(self, state: SNNState, frame: int, fps: float, previous: tuple, hand_xy: np.ndarray, found: bool,
+                   image_size: Sequence[int], weights: np.ndarray) -> tuple[SNNState, np.ndarray]:
+        """One video frame of the network, fed frame by frame: without a clock, :meth:`step`; with one,
+        the clock steps the frame takes (:func:`frame_clock_steps`), so a video fed frame by frame gives
+        :meth:`run`'s pulses.
+
+        Args:
+            state: the state after the previous frame.
+            frame: this frame's index in the video (0 for the first).
+            fps: the video's frame rate (ignored without a clock).
+            previous: (found, (x, y)) of the previous frame (ignored for frame 0 or without a clock).
+            hand_xy, found, image_size, weights: as :meth:`step`.
+
+        Returns:
+            The new state and this frame's pulses (summed over its steps with a clock), (25,).
+        """
+        if self.clock_hz is None:
+            return self.step(state, hand_xy, found, image_size, weights)
+        positions, step_found = frame_clock_steps(int(frame), _check_rate("fps", fps), self.clock_hz,
+                                                  bool(previous[0]), previous[1], bool(found), hand_xy)
+        total = np.zeros(N_NEURONS)
+        for position, seen in zip(positions, step_found):
+            state, pulses = self.step(state, position, bool(seen), image_size, weights)
+            total += pulses
+        return state, total
+
     def _default_weights(self, weights) -> np.ndarray:
         if weights is not None:
             return _check_weights(weights)
@@ -298,6 +441,7 @@ class SpikingGrid:
         found: np.ndarray,
         image_size: Sequence[int],
         weights: np.ndarray | None = None,
+        fps: float | None = None,
     ) -> np.ndarray:
         """Runs the network over one gesture from rest.
 
@@ -307,18 +451,25 @@ class SpikingGrid:
             found: (T,) booleans, whether the hand was detected in each frame.
             image_size: (width, height) in pixels.
             weights: (25, 25) lateral weights; None uses the learned ``weights_`` (zeros before ``fit``).
+            fps: the video's frame rate (needed with a clock, ignored without).
 
         Returns:
-            (T, 25) pulses, 0.0 / 1.0.
+            (T, 25) pulses of each frame: 0.0 / 1.0 without a clock; with one, the pulses of the steps
+            the frame takes, summed (0, 1, 2 ... per neuron).
         """
         weights = self._default_weights(weights)
-        currents = self._all_currents(hand_path, found, image_size)
+        positions, step_found, frames = self._steps(hand_path, found, fps)
+        currents = self._all_currents(positions, step_found, image_size)
         state = self.initial_state()
         pulses = np.zeros_like(currents)
-        for t in range(currents.shape[0]):  # the recurrence: frame t needs frame t-1
+        for t in range(currents.shape[0]):  # the recurrence: step t needs step t-1
             state = self._advance(state, currents[t], weights)
             pulses[t] = state.pulses
-        return pulses
+        if frames is None:
+            return pulses
+        per_frame = np.zeros((len(np.asarray(found)), N_NEURONS))
+        np.add.at(per_frame, frames, pulses)
+        return per_frame
 
     def pulse_sums(
         self,
@@ -326,12 +477,13 @@ class SpikingGrid:
         found: np.ndarray,
         image_size: Sequence[int],
         weights: np.ndarray | None = None,
+        fps: float | None = None,
     ) -> np.ndarray:
         """The SOM input of seed 001, sec. 2.2: each neuron's number of pulses over the gesture, (25,).
 
         Arguments as :meth:`run`.
         """
-        return self.run(hand_path, found, image_size, weights).sum(axis=0)
+        return self.run(hand_path, found, image_size, weights, fps).sum(axis=0)
 
     def pulse_rates(
         self,
@@ -339,17 +491,22 @@ class SpikingGrid:
         found: np.ndarray,
         image_size: Sequence[int],
         weights: np.ndarray | None = None,
+        fps: float | None = None,
     ) -> np.ndarray:
-        """:meth:`pulse_sums` divided by the number of frames T, so takes of different length compare, (25,).
+        """:meth:`pulse_sums` divided by the number of steps (T frames without a clock), so takes of
+        different length (and, with a clock, frame rate) compare, (25,).
 
         Arguments as :meth:`run`; T must be at least 1.
         """
-        pulses = self.run(hand_path, found, image_size, weights)
+        pulses = self.run(hand_path, found, image_size, weights, fps)
         if pulses.shape[0] == 0:
             raise InvalidArgument("hand_path", "must have at least one frame for a pulse rate")
-        return pulses.mean(axis=0)
+        if self.clock_hz is None:
+            return pulses.mean(axis=0)
+        return pulses.sum(axis=0) / self.steps_in(pulses.shape[0], fps)
 
-    def fit(self, paths: Sequence[tuple[np.ndarray, np.ndarray]], image_size: Sequence[int]) -> "SpikingGrid":
+    def fit(self, paths: Sequence[tuple[np.ndarray, np.ndarray]], image_size: Sequence[int],
+            fps=None) -> "SpikingGrid":
         """Learns the lateral weights from zero by Hebbian learning over the training takes, in order.
 
         Deterministic (no randomness): each take runs from rest with the weights learned so far, and every
@@ -358,24 +515,29 @@ class SpikingGrid:
         Args:
             paths: training takes, each ``(hand_path (T, 2), found (T,))`` as in :meth:`run`.
             image_size: (width, height) in pixels, shared by all takes.
+            fps: with a clock, the takes' frame rate (one number, or one per take); ignored without.
 
         Returns:
             self, with ``weights_`` (25, 25).
         """
         self.weights_ = np.zeros((N_NEURONS, N_NEURONS))
-        return self.partial_fit(paths, image_size)
+        return self.partial_fit(paths, image_size, fps)
 
     def partial_fit(
-        self, paths: Sequence[tuple[np.ndarray, np.ndarray]], image_size: Sequence[int]
+        self, paths: Sequence[tuple[np.ndarray, np.ndarray]], image_size: Sequence[int], fps=None
     ) -> "SpikingGrid":
         """Like :meth:`fit`, but continues from the weights learned so far (trial after trial)."""
         if isinstance(paths, (str, bytes)) or not isinstance(paths, Sequence):
             raise InvalidArgument("paths", "must be a list of (hand_path, found) pairs")
+        rates = list(fps) if isinstance(fps, (list, tuple, np.ndarray)) else [fps] * len(paths)
+        if len(rates) != len(paths):
+            raise InvalidArgument("fps", f"must be one frame rate or one per take ({len(paths)}), not {len(rates)}")
         takes = []
         for k, take in enumerate(paths):
             if not isinstance(take, (tuple, list)) or len(take) != 2:
                 raise InvalidArgument("paths", f"item {k} must be a (hand_path, found) pair")
-            takes.append(self._all_currents(take[0], take[1], image_size))
+            positions, step_found, _ = self._steps(take[0], take[1], rates[k])
+            takes.append(self._all_currents(positions, step_found, image_size))
         cfg = self._config
         weights = np.array(self._default_weights(None), dtype=float)
         off_diagonal = 1.0 - np.eye(N_NEURONS)

@@ -84,13 +84,14 @@ class VisuomotorMap(LeafSystem):
 
 class GestureClassifier(LeafSystem):
     """The SNN (5 x 5, seed 001 sec. 2.2) fed by the hand position, and the SOM classifier of the take
-    so far.
+    so far. The SNN steps on the preset's clock (gest_drake.core.snn: once per frame for the paper's,
+    at 30 Hz for the default's, the hand interpolated between this frame and the previous one).
 
     Input ports (frame k's perception outputs): ``hand_state`` (4), ``v1_mt`` (3 x 12 x N ndarray),
     ``histogram`` (36). Discrete state: the SNN's membrane, pulses and refractory trace (25 each) and the
     take's running sums (gest_drake.core.features.TakeSums), updated at t_k + 0.3 / fps. Output ports
     (state only, frames 0..k from t_k + 0.3 / fps):
-        pulses (25): the SNN's pulses of frame k.
+        pulses (25): the SNN's pulses of frame k (summed over the clock steps frame k takes).
         take_features: the SOM input of the take so far (TAKE_FEATURES[preset]).
         gesture (3): [gesture id or 0 = unidentified, SOM node (row * cols + col), distance to it].
     """
@@ -106,7 +107,10 @@ class GestureClassifier(LeafSystem):
         initial = recogniser.snn.initial_state()
         self._snn = self.DeclareDiscreteState(np.concatenate([initial.membrane, initial.pulses, initial.refractory]))
         self._sums = self.DeclareDiscreteState(TAKE_SUMS_SIZE)
-        state = {self.discrete_state_ticket(self._snn), self.discrete_state_ticket(self._sums)}
+        # the previous frame's hand [found, x, y]: the SNN's clock steps between two frames (gest_drake.core.snn)
+        self._previous = self.DeclareDiscreteState(3)
+        state = {self.discrete_state_ticket(self._snn), self.discrete_state_ticket(self._sums),
+                 self.discrete_state_ticket(self._previous)}
         self.DeclareVectorOutputPort("pulses", BasicVector(N_NEURONS), self._calc_pulses,
                                      prerequisites_of_calc=state)
         self.DeclareVectorOutputPort("take_features", BasicVector(TAKE_FEATURES[preset_of(recogniser.preset).name]),
@@ -124,14 +128,18 @@ class GestureClassifier(LeafSystem):
     def _update(self, context, discrete_state) -> None:
         hand = self._hand.Eval(context)
         found = hand[0] > 0.5
-        snn, pulses = self._recogniser.snn.step(self._snn_state(context), hand[1:3], found, self._size,
-                                                self._recogniser.snn.weights_)
-        sums = self._take_sums(context).add(hand, direction_distribution(self._v1_mt.Eval(context)),
+        previous = context.get_discrete_state(self._previous).value()
+        sums = self._take_sums(context)
+        snn, pulses = self._recogniser.snn.step_frame(self._snn_state(context), int(sums["frames"][0]), self._fps,
+                                                      (previous[0] > 0.5, previous[1:3].copy()), hand[1:3], found,
+                                                      self._size, self._recogniser.snn.weights_)
+        sums = sums.add(hand, direction_distribution(self._v1_mt.Eval(context)),
                                             angle_distribution(self._histogram.Eval(context)), pulses,
                                             self._size[1], self._fps)
         discrete_state.get_mutable_vector(self._snn).SetFromVector(
             np.concatenate([snn.membrane, snn.pulses, snn.refractory]))
         discrete_state.get_mutable_vector(self._sums).SetFromVector(sums.vector)
+        discrete_state.get_mutable_vector(self._previous).SetFromVector([float(found), hand[1], hand[2]])
 
     def _calc_pulses(self, context, output) -> None:
         output.SetFromVector(self._snn_state(context).pulses)
