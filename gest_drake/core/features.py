@@ -52,6 +52,10 @@ N_BANDS = 6
 _BAND_STARTS = np.linspace(0, len(SPECTRUM_HZ), N_BANDS + 1).astype(int)[:-1]
 _PEAK_HALF_WIDTH = 2  # bins on each side of the strongest frequency (0.1 Hz apart)
 N_RHYTHM = N_BANDS + 1
+# Fastest hand motion (hand sizes sqrt(area) per second) the path descriptors take for motion (ours): the
+# default dataset's tracked steps reach 26 (99.9th percentile), the tracker's jumps on real clips (from the
+# other hand at rest to the gesturing one) 80-180.
+MAX_HAND_SPEED = 40.0
 TAKE_FEATURES = {p.name: N_PULSES if p.paper_features else N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM
                  for p in PRESETS}
 
@@ -113,7 +117,7 @@ def frame_features(preset: Preset | str, histogram: np.ndarray, direction: np.nd
 _FIELDS = (
     ("frames", 1), ("found", 1), ("sum_xy", 2), ("sum_sq", 3), ("sum_s", 1), ("sum_s2", 1),
     ("pairs", 1), ("sum_cross", 1), ("sum_from", 2), ("sum_to", 2), ("sum_step", 1),
-    ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 3), ("fps", 1),
+    ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 4), ("fps", 1),
     # Running Fourier sums over found frames: sum of (x, y, s) e^{-i w t} and of e^{-i w t}, re and im.
     ("fourier_re", 4 * len(SPECTRUM_HZ)), ("fourier_im", 4 * len(SPECTRUM_HZ)),
 )
@@ -167,15 +171,20 @@ class TakeSums:
         # Consecutive found frames (the first pairs with the last found frame of the previous call).
         last = self["last"]
         chain = np.vstack([last[None, :2], xy]) if last[2] > 0.5 else xy
+        chain_s = np.concatenate([last[3:4], s]) if last[2] > 0.5 else s
         if len(chain) >= 2:
             a, b = chain[:-1], chain[1:]
+            # A step faster than MAX_HAND_SPEED is the tracker jumping (to the other hand, off the face), not
+            # the hand moving: it breaks the chain like a missed detection.
+            moving = np.hypot(*(b - a).T) * float(fps) <= MAX_HAND_SPEED * chain_s[1:]
+            a, b = a[moving], b[moving]
             v[_SLICES["pairs"]] += len(a)
             v[_SLICES["sum_cross"]] += (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum()
             v[_SLICES["sum_from"]] += a.sum(axis=0)
             v[_SLICES["sum_to"]] += b.sum(axis=0)
             v[_SLICES["sum_step"]] += np.hypot(*(b - a).T).sum()
         if len(xy):
-            v[_SLICES["last"]] = [xy[-1, 0], xy[-1, 1], 1.0]
+            v[_SLICES["last"]] = [xy[-1, 0], xy[-1, 1], 1.0, s[-1]]
         if len(xy):
             times = (first_frame + np.flatnonzero(found)) / float(fps)
             phase = -2.0 * np.pi * SPECTRUM_HZ[:, None] * times[None, :]          # (F, n)
