@@ -32,7 +32,7 @@ def _zeros(T, n):
 
 def test_rotation_of_a_circle_is_its_signed_angular_step():
     # cross(a - m, b - m) / (var x + var y) = r^2 sin(omega) / r^2 per frame for a circle sampled over
-    # whole turns; the features are per second: times fps.
+    # whole turns; the features are per cycle of the rhythm: times fps / (2 pi f), the speed times fps / f.
     T = int(round(4 * 2 * np.pi / 0.2))
     for fps in (30.0, 12.5):
         for ccw in (True, False):
@@ -40,11 +40,14 @@ def test_rotation_of_a_circle_is_its_signed_angular_step():
             f = take_features("default", hand, _zeros(T, 12), _zeros(T, 36), _zeros(T, 25), image_height=120, fps=fps)
             anisotropy, rotation, size_var, extent, speed = f[PATH]
             omega = 2 * np.pi * 4 / T
-            assert rotation == pytest.approx(fps * np.sin(omega) * (1 if ccw else -1), rel=1e-9)
+            # per cycle: the rhythm's peak is the spectrum bin (0.1 Hz apart) nearest 4 turns over T frames
+            cycle_hz = round(4 * fps / T, 1)
+            assert rotation == pytest.approx(fps * np.sin(omega) * (1 if ccw else -1) / (2 * np.pi * cycle_hz),
+                                             rel=1e-9)
             assert abs(anisotropy) < 1e-9 and size_var == pytest.approx(0.0, abs=1e-9)
             # extent sqrt(var x + var y) = r; mean s = sqrt(area); both divided by the image height.
             assert extent == pytest.approx(20.0 / np.sqrt(150.0), rel=1e-9)
-            assert speed == pytest.approx(fps * 2 * 20.0 * np.sin(omega / 2) / np.sqrt(150.0), rel=1e-9)
+            assert speed == pytest.approx(fps * 2 * 20.0 * np.sin(omega / 2) / np.sqrt(150.0) / cycle_hz, rel=1e-9)
 
 
 def test_anisotropy_and_size_variation_by_hand():
@@ -63,7 +66,7 @@ def test_anisotropy_and_size_variation_by_hand():
     assert path[0] == pytest.approx((x.std() - y.std()) / side.mean(), rel=1e-6)
     assert path[0] > 1.5
     assert path[2] == pytest.approx(side.std() / side.mean(), rel=1e-9)
-    assert abs(path[1]) < 0.02 * 30   # barely turning (radians per second at 30 fps)
+    assert abs(path[1]) < 0.1   # barely turning (turns per cycle)
 
 
 def test_anisotropy_of_a_hand_that_hardly_moves_is_small():
@@ -201,7 +204,7 @@ def test_the_same_motion_at_15_30_and_60_fps_gives_the_same_take_features():
         return take_features("default", hand, _zeros(len(t), 12), _zeros(len(t), 36), pulses, 120, fps)
 
     reference = features_at(30.0)
-    assert reference[PATH][1] > 3.0  # counterclockwise, about 2 pi 0.8 = 5 rad/s
+    assert reference[PATH][1] > 0.9  # counterclockwise, about one turn per cycle
     for fps in (15.0, 60.0):
         f = features_at(fps)
         np.testing.assert_allclose(f[PATH], reference[PATH], rtol=0.03, atol=1e-9)

@@ -5,6 +5,15 @@ preset with ``paper_features`` sees only the papers' features).
 Everything is in the image frame (x right, y up, origin at the image centre) with lengths divided by
 the image height, so a take seen at 160x120 and at 320x240 gives the same features.
 
+Body and time units of the default preset's per-take features (issue 14): the path descriptors measure
+lengths in the hand's own size s = sqrt(area), the body unit that exists in every video (the face, the
+other unit, is not found on the rendered demonstrator by OpenCV's cascades, so training takes could not
+use it: the hand size is the documented fallback, used everywhere for the same features in training and
+on real video), so the distance to the camera and the framing do not change them; times are per second
+or per cycle of the motion's own rhythm, and the SNN steps on its own 30 Hz clock
+(gest_drake.core.snn), so the frame rate does not change them (at the default 30 fps: per frame as
+before). A step of the hand faster than MAX_HAND_SPEED is a jump of the tracker and breaks the path.
+
 Per frame (GRNN input, seed 000 section 2.2.3):
 
 - ``paper``: the Eq. 4 MHI histogram (36), as in the paper.
@@ -18,9 +27,10 @@ Per take (SOM input, seed 001 section 2.2):
 - ``paper``: the SNN's pulse sums divided by the number of frames (25).
 - ``default``: the pulse sums (25), the direction distribution of the whole take (12), the MST
   pattern-angle distribution (12) and five path descriptors: anisotropy (std x - std y) / mean(s),
-  rotation (the mean signed angular step of the hand about the path's centre, radians per second,
-  positive counterclockwise), size variation std(s) / mean(s) and path extent sqrt(var x + var y) /
-  mean(s) with s = sqrt(area), and the mean speed |dG| / mean(s) per second; and the rhythm of the motion: the power
+  rotation (the mean signed angular step of the hand about the path's centre, in turns per cycle of
+  the motion's strongest rhythm f below: radians per second / (2 pi f), positive counterclockwise), size
+  variation std(s) / mean(s) and path extent sqrt(var x + var y) / mean(s) with s = sqrt(area), and the
+  mean speed |dG| / mean(s) per cycle (per second / f); and the rhythm of the motion: the power
   spectrum of the centred hand path and size (x, y, s) at 0.2-3.0 Hz, summed in 6 bands and divided
   by the total, and the share of the power within 0.2 Hz of the strongest frequency (7). The four
   gestures are periodic with one rhythm; random motion spreads its power, so the rhythm features
@@ -210,21 +220,32 @@ class TakeSums:
         return np.concatenate([pulses, _distribution(self["direction"]), _distribution(self["angles"]),
                                self._path_descriptors(), self._rhythm()])
 
-    def _rhythm(self) -> np.ndarray:
+    def _power(self) -> np.ndarray | None:
+        """Power spectrum (at SPECTRUM_HZ) of the centred hand path and size, or None (too few frames or no
+        motion)."""
         n = self["found"][0]
         if n < 2:
-            return np.zeros(N_RHYTHM)
+            return None
         sums = (self["fourier_re"] + 1j * self["fourier_im"]).reshape(4, len(SPECTRUM_HZ))
         means = np.concatenate([self["sum_xy"], self["sum_s"]]) / n
         # Fourier sums of the centred signals: sum (x - mean) e = sum x e - mean sum e.
         centred = sums[:3] - means[:, None] * sums[3][None, :]
         power = (np.abs(centred) ** 2).sum(axis=0)
-        total = power.sum()
-        if total <= 1e-18:
+        return power if power.sum() > 1e-18 else None
+
+    def _rhythm(self) -> np.ndarray:
+        power = self._power()
+        if power is None:
             return np.zeros(N_RHYTHM)
+        total = power.sum()
         peak = int(np.argmax(power))
         share = power[max(peak - _PEAK_HALF_WIDTH, 0): peak + _PEAK_HALF_WIDTH + 1].sum() / total
         return np.concatenate([np.add.reduceat(power, _BAND_STARTS) / total, [share]])
+
+    def _cycle_hz(self) -> float:
+        """The motion's strongest rhythm (Hz; the spectrum's peak), 1 Hz when there is none."""
+        power = self._power()
+        return 1.0 if power is None else float(SPECTRUM_HZ[int(np.argmax(power))])
 
     def _path_descriptors(self) -> np.ndarray:
         n = self["found"][0]
@@ -242,16 +263,18 @@ class TakeSums:
             centred = (self["sum_cross"][0] - (mean[0] * sum_b[1] - mean[1] * sum_b[0])
                        - (sum_a[0] * mean[1] - sum_a[1] * mean[0]))
             rotation = centred / (pairs * (var_x + var_y))
-        # per second: consecutive found frames are 1 / fps apart
-        fps = self["fps"][0]
-        rotation = rotation * fps
+        # Per cycle of the motion's rhythm, not per frame: consecutive found frames are 1 / fps apart, and
+        # a cycle lasts 1 / f (f: the spectrum's peak). Real people circle at 0.3-0.6 Hz, the demonstrator
+        # at 0.6-1.2: per second their rotations differ by 2x, per cycle both make about a turn.
+        fps, cycle_hz = self["fps"][0], self._cycle_hz()
+        rotation = rotation * fps / (2.0 * np.pi * cycle_hz)
         mean_s = self["sum_s"][0] / n
         var_s = self["sum_s2"][0] / n - mean_s ** 2
         # E[s^2] - E[s]^2 cancels to rounding noise (~1e-16 mean^2) for a constant size: call that zero.
         var_s = var_s if var_s > 1e-12 * mean_s ** 2 else 0.0
         if mean_s <= tiny:
             return np.array([0.0, rotation, 0.0, 0.0, 0.0])
-        step = self["sum_step"][0] / pairs * fps if pairs else 0.0
+        step = self["sum_step"][0] / pairs * fps / cycle_hz if pairs else 0.0
         # Anisotropy in hand sizes, not the scale-free log(std x / std y) of earlier versions: that ratio of
         # two tiny spreads is noise for a hand that hardly moves across the image (closer/away: its
         # standard deviation over the default dataset's training takes was 0.85, fanning's 0.26), and it
