@@ -82,6 +82,9 @@ def test_scale_follows_the_face_and_is_capped():
     assert view.box == (90, 630, 0, 1280) and view.size == (569, 240)
     with pytest.raises(ValueError, match="min_height"):
         ViewConfig(min_height=300, max_height=240)
+    assert "no face found on the first frame" in choose_view(frame, 640, 480, detector=NoFace()).describe()
+    assert "60 px high" in choose_view(frame, 640, 480, detector=FaceOf(60.0)).describe()
+    assert "inside black bars of the 1280x720" in view.describe()
 
 
 def test_points_areas_masks_map_back_to_the_input_frame():

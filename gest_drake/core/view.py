@@ -142,6 +142,20 @@ class WorkingView:
         sx, sy = self.scale
         return float(width) / sx, float(height) / sy
 
+    def describe(self) -> str:
+        """One line saying what the chain looks at and why (the fallback used when no face was found)."""
+        width, height = self.input_size
+        top, bottom, left, right = self.box
+        picture = (f"the {right - left}x{bottom - top} picture inside black bars of the {width}x{height} frames"
+                   if (right - left, bottom - top) != (width, height) else f"the {width}x{height} frames")
+        if self.face is not None:
+            why = f"the face found on the first frame is {self.face_height:.0f} px high"
+        elif self.face_searched:
+            why = "no face found on the first frame: scaled by the working-height cap alone"
+        else:
+            why = "no face searched (no first frame, or a scene without a face): scaled by the working-height cap alone"
+        return f"working view: {picture} at {self.size[0]}x{self.size[1]} ({why})"
+
     def face_to_working(self, face: FaceBox) -> FaceBox:
         """A face box in input pixel coordinates as a box in working pixel coordinates."""
         sx, sy = self.scale
