@@ -187,3 +187,29 @@ def test_real_clip_pillarbox_and_body_in_the_input_frame():
     found, x, y, width, height = video_body(body)
     assert found == 1 and x_min <= x <= x_max and y_min <= y <= y_max
     assert 0.6 * (x_max - x_min) <= width <= 1.5 * (x_max - x_min)
+
+
+@pytest.mark.skipif(not REAL.is_dir(), reason="the shared real clips are not here (GEST_DRAKE_REAL_DATA)")
+def test_real_clip_upscaled_is_tracked_like_the_original_in_input_pixels():
+    # 2m_Clear/clip_3 (a counterclockwise circle) at its own 320x180 and upscaled 2.5x to 800x450: the working
+    # views differ (240x180 and 250x188: the face is scaled to 24 px) but look at the same person at about
+    # the same size, so the hand is found on the same frames, within half a hand width (12 px at 320x180) of
+    # the original's track scaled 2.5x (a quarter at the median), and the face's centre 2.5x the original's
+    from gest_drake.video import read_video
+
+    frames = read_video(REAL / "2m_Clear" / "clip_3.avi")[:60]
+    big = np.stack([cv2.resize(frame, (800, 450), interpolation=cv2.INTER_LINEAR) for frame in frames])
+    small_view = working_view(FrameArray(frames, 20.0))
+    big_view = working_view(FrameArray(big, 20.0))
+    assert small_view.size == (240, 180) and big_view.box[:2] == (0, 450)
+    assert abs(big_view.box[2] - 100) <= 2 and abs(big_view.box[3] - 700) <= 2  # bilinear blurs the bar's edge
+    assert abs(big_view.size[1] - 180) <= 12
+    small = run_perception(build_perception_diagram(FrameArray(frames, 20.0)))
+    large = run_perception(build_perception_diagram(FrameArray(big, 20.0)))
+    both = small["found"] & large["found"]
+    # measured: found on 57 and 52 frames, 52 in common; median 0.6 px, 90th percentile 4.2 px
+    assert both.sum() >= 0.85 * max(small["found"].sum(), large["found"].sum()) and both.sum() >= 40
+    error = np.linalg.norm(large["centroid"][both] / 2.5 - small["centroid"][both], axis=1)
+    assert np.median(error) <= 3.0, np.median(error)
+    assert np.percentile(error, 90) <= 8.0, np.percentile(error, 90)
+    np.testing.assert_allclose(video_body(large["body"])[1:3] / 2.5, video_body(small["body"])[1:3], atol=2.0)
