@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,6 +11,8 @@ import numpy as np
 from gest_drake.core.gestures import GESTURES, UNIDENTIFIED
 from gest_drake.core.presets import DEFAULT, Preset, preset_of
 from gest_drake.errors import GestDrakeError, InvalidArgument
+
+NEGATIVE = "none"  # a negative take's gesture in a dataset's manifest (gest_drake.demonstrator.negatives.NONE)
 
 
 @dataclass
@@ -27,7 +28,7 @@ class DatasetTakes:
 
     @property
     def labels(self) -> list[int]:
-        """The gesture id of each take, UNIDENTIFIED (0) for random motion."""
+        """The gesture id of each take, UNIDENTIFIED (0) for random motion and the negatives."""
         return [entry["gesture"] if entry["gesture"] in GESTURES else UNIDENTIFIED for entry in self.entries]
 
     def video_paths(self) -> list[Path]:
@@ -57,6 +58,10 @@ def check_take_lengths(takes: DatasetTakes, observations: list[dict], joint_angl
 def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = True) -> DatasetTakes:
     """The complete takes of ``split`` ("train" or "validation") of a dataset folder.
 
+    ``gestures_only``: the takes of gestures and the negatives (``--negatives``: motions that are none
+    of the four, label 0, which teach the classifier to say unidentified), not random motion; False:
+    every take.
+
     Raises:
         GestDrakeError / InvalidArgument: not a dataset, or no such takes (an empty dataset).
     """
@@ -65,7 +70,7 @@ def dataset_takes(dataset: os.PathLike | str, split: str, gestures_only: bool = 
     dataset = Path(dataset)
     manifest = read_manifest(dataset)
     entries = [entry for entry in manifest["takes"] if entry["split"] == split
-               and (not gestures_only or entry["gesture"] in GESTURES)]
+               and (not gestures_only or entry["gesture"] in GESTURES or entry["gesture"] == NEGATIVE)]
     missing = [entry["id"] for entry in entries if not is_take_complete(dataset, entry["id"])]
     if missing:
         raise GestDrakeError(f"{dataset} is not complete (take {missing[0]} and {len(missing) - 1} more are "
@@ -88,7 +93,7 @@ def dataset_perception(dataset: os.PathLike | str):
 def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = None, preset: Preset | str = DEFAULT,
                 jobs: int = 1, seed: int = 0, progress: bool = True, observations: list[dict] | None = None,
                 force: bool = False, perception=None, videos: os.PathLike | str | None = None,
-                clip_observations: list[dict] | None = None):
+                clip_observations: list[dict] | None = None, scheduler: str | None = None):
     """Observes the dataset's training takes and fits a :class:`gest_drake.model.GestureModel`.
 
     Args:
@@ -109,6 +114,8 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
             angles); recorded in the model (``info["videos"]``: the labels file and each clip's path,
             SHA-256 and label).
         clip_observations: the clips' observations, when the caller has them already.
+        scheduler: the address of a Dask cluster's scheduler to observe the takes on, in place of ``jobs``
+            (gest_drake.cluster; the result does not depend on it).
 
     Returns:
         (model, observations of the training takes).
@@ -122,30 +129,37 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         from gest_drake.labelled_clips import read_labels
 
         clips = read_labels(videos)
+    if scheduler:
+        from gest_drake.cluster import check_scheduler_address
+
+        scheduler = check_scheduler_address(scheduler)  # before anything is written
     if out_dir is not None:
         from gest_drake.store import prepare_output_folder
 
         prepare_output_folder(out_dir, "model", force)
     takes = dataset_takes(dataset, "train")
     perception = (perception or dataset_perception(dataset)).with_seed(seed)
-    started = time.perf_counter()
-    if observations is None:
-        observations = observe_videos(takes.video_paths(), jobs=jobs, progress=progress,
-                                      desc="observing training takes", perception=perception)
-    if clips and clip_observations is None:
-        clip_observations = observe_videos([clip.file for clip in clips], jobs=jobs, progress=progress,
-                                           desc="observing labelled clips", perception=perception)
-    observed_s = time.perf_counter() - started
+    if observations is None or (clips and clip_observations is None):
+        from gest_drake.cluster import executor_for
+
+        videos_to_observe = (len(takes.entries) if observations is None else 0) + len(clips)
+        with executor_for(None, jobs, scheduler, announce=progress, tasks=videos_to_observe) as executor:
+            if observations is None:
+                observations = observe_videos(takes.video_paths(), executor=executor, progress=progress,
+                                              desc="observing training takes", perception=perception)
+            if clips and clip_observations is None:
+                clip_observations = observe_videos([clip.file for clip in clips], executor=executor,
+                                                   progress=progress, desc="observing labelled clips",
+                                                   perception=perception)
+    # No timings in the model's manifest: the same dataset and seed give the same model folder, bit for bit.
     info = dict(dataset=str(Path(dataset).resolve()), train_takes=takes.ids, seed=int(seed),
-                observe_s=round(observed_s, 2), perception=perception.to_json())
+                perception=perception.to_json())
     if clips:
         info["videos"] = dict(labels=str(Path(videos).resolve()), clips=[clip.to_json() for clip in clips])
-    started = time.perf_counter()
     joint_angles = takes.joint_angles()
     check_take_lengths(takes, observations, joint_angles)
     model = GestureModel.fit(observations, joint_angles, takes.labels, preset=preset, seed=seed, info=info,
                              clip_observations=clip_observations or [], clip_labels=[clip.gesture for clip in clips])
-    model.info["fit_s"] = round(time.perf_counter() - started, 2)
     if out_dir is not None:
         model.save(out_dir)
     return model, observations
