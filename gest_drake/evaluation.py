@@ -646,6 +646,7 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
     from gest_drake.labelled_clips import count_verdicts, leave_one_condition_out
     from gest_drake.observe import observe_videos
     from gest_drake.training import dataset_takes
+    from gest_drake.scoring import observe_imitation
 
     observations = observe_videos([clip.file for clip in clips], executor=run.pool, progress=run.progress,
                                   desc="observing real clips", perception=run.perception)
@@ -699,8 +700,7 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
                 entry = imitated[source]
                 gesture = entry["gesture"][k]
                 if gesture not in seen:
-                    seen[gesture] = int(_observe_imitation(spec.to_json(), done[gesture][0], (model_folder,),
-                                                           run.perception)[0])
+                    seen[gesture] = int(observe_imitation(spec, done[gesture][0], [model], run.perception)[0])
                 entry["observer"][k] = seen[gesture]
                 entry["passed"][k] = bool(entry["indicator"][k] >= REAL_IMITATION_INDICATOR and seen[gesture] == label)
             section["indicator"][TRAJECTORY.name][k] = imitated["synthetic"]["indicator"][k]

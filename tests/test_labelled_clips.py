@@ -238,7 +238,18 @@ def test_evaluate_real_reports_k_of_n_per_model_and_per_clip(small_dataset, smal
             assert counts["recognised"] == dict(k=sum(p == g for p, g in zip(predicted, labels) if g),
                                                 n=sum(1 for g in labels if g))
             assert counts["unidentified"] == dict(k=sum(p == 0 for p, g in zip(predicted, labels) if not g), n=1)
+    # the imitations of the labelled clips: the label's, the synthetic-only and the leave-one-condition-out
+    # verdicts' gestures, each scored by the label's indicator and the observer; k of n counts the passes
+    imitation = section["presets"]["default"]["imitation"]
+    labelled = [k for k, g in enumerate(labels) if g]
+    for source, entry in imitation.items():
+        assert entry["n"] == len(labelled) and entry["k"] == sum(bool(entry["passed"][k]) for k in labelled)
+        for k in labelled:
+            assert entry["passed"][k] == (entry["indicator"][k] >= 85 and entry["observer"][k] == labels[k])
+    assert [imitation["labels"]["gesture"][k] for k in labelled] == [labels[k] for k in labelled]
+    assert all(imitation["labels"]["followed"][k] == "gesture" for k in labelled)
     section["presets"]["paper"] = section["presets"]["default"]  # the report shows both presets
     report = "\n".join(_real_markdown(section))
     assert "recognised (labelled clips)" in report and "leave-one-condition-out" in report
     assert "Share classified" not in report
+    assert "Imitations of the labelled real clips" in report and "the label (as given)" in report
