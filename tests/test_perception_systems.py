@@ -154,3 +154,22 @@ def test_whole_perception_diagram_runs_a_video_end_to_end(rotating_take):
     errors = np.linalg.norm(result["centroid"] - take.truth["hand_px"], axis=1)[result["found"]]
     assert np.median(errors) <= 2.0
     assert np.all(result["histogram"] >= 0) and result["histogram"].max() > 0
+
+
+def test_the_same_motion_at_15_30_and_60_fps_fires_the_same_speed_rings():
+    # One rotating take rendered at 15, 30 and 60 fps (the same motion in time): the share of the histogram in
+    # each of the 3 speed rings. Per-second tuning (TunedNeurons scales the flow by fps / 30): measured
+    # [0.21 0.56 0.23], [0.11 0.64 0.25], [0.10 0.65 0.26]; with per-frame speeds (before) the rings moved
+    # with the frame rate: [0.12 0.27 0.61], [0.11 0.64 0.25], [0.68 0.31 0.01].
+    import dataclasses
+
+    spec = sample_take("v", 3, "validation", take_seed(0, 3, 20))
+    rings = {}
+    for fps in (15, 30, 60):
+        take = render_take(dataclasses.replace(spec, fps=fps))
+        histogram = run_perception(build_perception_diagram(FrameArray(take.frames, fps)))["histogram"]
+        ring = histogram.reshape(-1, 3, 12).sum(axis=2).mean(axis=0)
+        rings[fps] = ring / ring.sum()
+    assert rings[30][1] > 0.5  # the middle ring (3 px per 1/30 s) carries this motion
+    assert np.abs(rings[60] - rings[30]).sum() <= 0.1, rings
+    assert np.abs(rings[15] - rings[30]).sum() <= 0.3, rings
