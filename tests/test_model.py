@@ -153,3 +153,25 @@ def test_paper_preset_uses_the_histogram_and_sigma_one(small_dataset, tmp_path):
     expected = w @ model.grnn.Y_ / w.sum(axis=1, keepdims=True)
     np.testing.assert_allclose(model.grnn.predict(X), expected, rtol=0, atol=1e-12)
     assert GestureModel.load(tmp_path / "paper").preset.name == "paper"
+
+
+def test_negatives_train_the_classifier_only(small_dataset):
+    """Takes labelled 0 (a dataset's --negatives) teach the SOM to say unidentified; the GRNNs and the
+    SNN's weights learn the gestures alone, exactly as without them."""
+    from gest_drake.training import train_model
+
+    plain, observations = train_model(small_dataset, None, progress=False)
+    train = dataset_takes(small_dataset, "train")
+    validation, negatives = _validation_observations(small_dataset)
+    angles = train.joint_angles() + validation.joint_angles()
+    model = GestureModel.fit(observations + negatives, angles, train.labels + [0] * len(negatives), seed=0)
+    np.testing.assert_array_equal(model.grnn.X_, plain.grnn.X_)
+    np.testing.assert_array_equal(model.recogniser.snn.weights_, plain.recogniser.snn.weights_)
+    assert sorted(model.gesture_grnns) == sorted(plain.gesture_grnns) == [1, 2, 3, 4]
+    assert model.info["negative_takes"] == len(negatives) and model.info["takes"] == len(observations)
+    som = model.recogniser.som
+    assert 0 in som.classes_ and som.node_counts_[:, list(som.classes_).index(0)].sum() == len(negatives)
+    # a take taught as a negative is named unidentified (it wins a node of its own or of label 0)
+    assert sum(model.classify(o).gesture == 0 for o in negatives) >= len(negatives) - 1
+    with pytest.raises(InvalidArgument, match="at least one gesture"):
+        GestureModel.fit(negatives, validation.joint_angles(), [0] * len(negatives))

@@ -252,6 +252,10 @@ def test_a_realistic_take_written_and_read_back(tmp_path):
     frames, truth = load_take(tmp_path, spec.take_id)
     assert frames.shape == (spec.num_frames, spec.height, spec.width, 3)
     assert truth["arm_skin_area_px"].shape == (spec.num_frames,)
+    # a negative is one of the split's takes that train / evaluate use, as label 0 (unidentified)
+    from gest_drake.training import dataset_takes
+
+    assert dataset_takes(tmp_path, "validation").labels == [0]
 
 
 def test_cli_refuses_mixed_format_without_realism(tmp_path, capsys):
