@@ -109,8 +109,9 @@ class GestureClassifier(LeafSystem):
         self._sums = self.DeclareDiscreteState(TAKE_SUMS_SIZE)
         # the previous frame's hand [found, x, y]: the SNN's clock steps between two frames (gest_drake.core.snn)
         self._previous = self.DeclareDiscreteState(3)
+        self._frame_pulses = self.DeclareDiscreteState(N_NEURONS)  # frame k's pulses, summed over its steps
         state = {self.discrete_state_ticket(self._snn), self.discrete_state_ticket(self._sums),
-                 self.discrete_state_ticket(self._previous)}
+                 self.discrete_state_ticket(self._previous), self.discrete_state_ticket(self._frame_pulses)}
         self.DeclareVectorOutputPort("pulses", BasicVector(N_NEURONS), self._calc_pulses,
                                      prerequisites_of_calc=state)
         self.DeclareVectorOutputPort("take_features", BasicVector(TAKE_FEATURES[preset_of(recogniser.preset).name]),
@@ -140,9 +141,10 @@ class GestureClassifier(LeafSystem):
             np.concatenate([snn.membrane, snn.pulses, snn.refractory]))
         discrete_state.get_mutable_vector(self._sums).SetFromVector(sums.vector)
         discrete_state.get_mutable_vector(self._previous).SetFromVector([float(found), hand[1], hand[2]])
+        discrete_state.get_mutable_vector(self._frame_pulses).SetFromVector(pulses)
 
     def _calc_pulses(self, context, output) -> None:
-        output.SetFromVector(self._snn_state(context).pulses)
+        output.SetFromVector(context.get_discrete_state(self._frame_pulses).value())
 
     def _calc_features(self, context, output) -> None:
         output.SetFromVector(self._take_sums(context).features(self._recogniser.preset))
