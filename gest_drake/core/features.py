@@ -5,6 +5,15 @@ preset with ``paper_features`` sees only the papers' features).
 Everything is in the image frame (x right, y up, origin at the image centre) with lengths divided by
 the image height, so a take seen at 160x120 and at 320x240 gives the same features.
 
+Body and time units of the default preset's per-take features (issue 14): the path descriptors measure
+lengths in the hand's own size s = sqrt(area), the body unit that exists in every video (the face, the
+other unit, is not found on the rendered demonstrator by OpenCV's cascades, so training takes could not
+use it: the hand size is the documented fallback, used everywhere for the same features in training and
+on real video), so the distance to the camera and the framing do not change them; times are per second
+or per cycle of the motion's own rhythm, and the SNN steps on its own 30 Hz clock
+(gest_drake.core.snn), so the frame rate does not change them (at the default 30 fps: per frame as
+before). A step of the hand faster than MAX_HAND_SPEED is a jump of the tracker and breaks the path.
+
 Per frame (GRNN input, seed 000 section 2.2.3):
 
 - ``paper``: the Eq. 4 MHI histogram (36), as in the paper.
@@ -18,9 +27,10 @@ Per take (SOM input, seed 001 section 2.2):
 - ``paper``: the SNN's pulse sums divided by the number of frames (25).
 - ``default``: the pulse sums (25), the direction distribution of the whole take (12), the MST
   pattern-angle distribution (12) and five path descriptors: anisotropy (std x - std y) / mean(s),
-  rotation (the mean signed angular step of the hand about the path's centre, radians per frame,
-  positive counterclockwise), size variation std(s) / mean(s) and path extent sqrt(var x + var y) /
-  mean(s) with s = sqrt(area), and the mean speed |dG| / mean(s) per frame; and the rhythm of the motion: the power
+  rotation (the mean signed angular step of the hand about the path's centre, in turns per cycle of
+  the motion's strongest rhythm f below: radians per second / (2 pi f), positive counterclockwise), size
+  variation std(s) / mean(s) and path extent sqrt(var x + var y) / mean(s) with s = sqrt(area), and the
+  mean speed |dG| / mean(s) per cycle (per second / f); and the rhythm of the motion: the power
   spectrum of the centred hand path and size (x, y, s) at 0.2-3.0 Hz, summed in 6 bands and divided
   by the total, and the share of the power within 0.2 Hz of the strongest frequency (7). The four
   gestures are periodic with one rhythm; random motion spreads its power, so the rhythm features
@@ -38,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gest_drake.core.presets import PRESETS, Preset, preset_of
+from gest_drake.core.snn import step_count
 from gest_drake.errors import InvalidArgument
 
 N_HISTOGRAM = 36
@@ -51,6 +62,10 @@ N_BANDS = 6
 _BAND_STARTS = np.linspace(0, len(SPECTRUM_HZ), N_BANDS + 1).astype(int)[:-1]
 _PEAK_HALF_WIDTH = 2  # bins on each side of the strongest frequency (0.1 Hz apart)
 N_RHYTHM = N_BANDS + 1
+# Fastest hand motion (hand sizes sqrt(area) per second) the path descriptors take for motion (ours): the
+# default dataset's tracked steps reach 26 (99.9th percentile), the tracker's jumps on real clips (from the
+# other hand at rest to the gesturing one) 80-180.
+MAX_HAND_SPEED = 40.0
 TAKE_FEATURES = {p.name: N_PULSES if p.paper_features else N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM
                  for p in PRESETS}
 
@@ -112,7 +127,7 @@ def frame_features(preset: Preset | str, histogram: np.ndarray, direction: np.nd
 _FIELDS = (
     ("frames", 1), ("found", 1), ("sum_xy", 2), ("sum_sq", 3), ("sum_s", 1), ("sum_s2", 1),
     ("pairs", 1), ("sum_cross", 1), ("sum_from", 2), ("sum_to", 2), ("sum_step", 1),
-    ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 3),
+    ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 4), ("fps", 1),
     # Running Fourier sums over found frames: sum of (x, y, s) e^{-i w t} and of e^{-i w t}, re and im.
     ("fourier_re", 4 * len(SPECTRUM_HZ)), ("fourier_im", 4 * len(SPECTRUM_HZ)),
 )
@@ -166,15 +181,20 @@ class TakeSums:
         # Consecutive found frames (the first pairs with the last found frame of the previous call).
         last = self["last"]
         chain = np.vstack([last[None, :2], xy]) if last[2] > 0.5 else xy
+        chain_s = np.concatenate([last[3:4], s]) if last[2] > 0.5 else s
         if len(chain) >= 2:
             a, b = chain[:-1], chain[1:]
+            # A step faster than MAX_HAND_SPEED is the tracker jumping (to the other hand, off the face), not
+            # the hand moving: it breaks the chain like a missed detection.
+            moving = np.hypot(*(b - a).T) * float(fps) <= MAX_HAND_SPEED * chain_s[1:]
+            a, b = a[moving], b[moving]
             v[_SLICES["pairs"]] += len(a)
             v[_SLICES["sum_cross"]] += (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum()
             v[_SLICES["sum_from"]] += a.sum(axis=0)
             v[_SLICES["sum_to"]] += b.sum(axis=0)
             v[_SLICES["sum_step"]] += np.hypot(*(b - a).T).sum()
         if len(xy):
-            v[_SLICES["last"]] = [xy[-1, 0], xy[-1, 1], 1.0]
+            v[_SLICES["last"]] = [xy[-1, 0], xy[-1, 1], 1.0, s[-1]]
         if len(xy):
             times = (first_frame + np.flatnonzero(found)) / float(fps)
             phase = -2.0 * np.pi * SPECTRUM_HZ[:, None] * times[None, :]          # (F, n)
@@ -184,32 +204,48 @@ class TakeSums:
         v[_SLICES["direction"]] += direction.sum(axis=0)
         v[_SLICES["angles"]] += angles.sum(axis=0)
         v[_SLICES["pulses"]] += pulses.sum(axis=0)
+        v[_SLICES["fps"]] = float(fps)
         return TakeSums(v)
 
     def features(self, preset: Preset | str) -> np.ndarray:
         """The SOM input of the take so far (module doc), float64, never NaN."""
+        preset = check_preset(preset)
         frames = max(self["frames"][0], 1.0)
-        pulses = self["pulses"] / frames
-        if check_preset(preset).paper_features:
+        if preset.snn_clock_hz is None or self["fps"][0] <= 0:
+            pulses = self["pulses"] / frames
+        else:  # per step of the network's clock (gest_drake.core.snn): at 30 fps a step is a frame
+            pulses = self["pulses"] / max(step_count(int(frames), self["fps"][0], preset.snn_clock_hz), 1)
+        if preset.paper_features:
             return pulses
         return np.concatenate([pulses, _distribution(self["direction"]), _distribution(self["angles"]),
                                self._path_descriptors(), self._rhythm()])
 
-    def _rhythm(self) -> np.ndarray:
+    def _power(self) -> np.ndarray | None:
+        """Power spectrum (at SPECTRUM_HZ) of the centred hand path and size, or None (too few frames or no
+        motion)."""
         n = self["found"][0]
         if n < 2:
-            return np.zeros(N_RHYTHM)
+            return None
         sums = (self["fourier_re"] + 1j * self["fourier_im"]).reshape(4, len(SPECTRUM_HZ))
         means = np.concatenate([self["sum_xy"], self["sum_s"]]) / n
         # Fourier sums of the centred signals: sum (x - mean) e = sum x e - mean sum e.
         centred = sums[:3] - means[:, None] * sums[3][None, :]
         power = (np.abs(centred) ** 2).sum(axis=0)
-        total = power.sum()
-        if total <= 1e-18:
+        return power if power.sum() > 1e-18 else None
+
+    def _rhythm(self) -> np.ndarray:
+        power = self._power()
+        if power is None:
             return np.zeros(N_RHYTHM)
+        total = power.sum()
         peak = int(np.argmax(power))
         share = power[max(peak - _PEAK_HALF_WIDTH, 0): peak + _PEAK_HALF_WIDTH + 1].sum() / total
         return np.concatenate([np.add.reduceat(power, _BAND_STARTS) / total, [share]])
+
+    def _cycle_hz(self) -> float:
+        """The motion's strongest rhythm (Hz; the spectrum's peak), 1 Hz when there is none."""
+        power = self._power()
+        return 1.0 if power is None else float(SPECTRUM_HZ[int(np.argmax(power))])
 
     def _path_descriptors(self) -> np.ndarray:
         n = self["found"][0]
@@ -227,13 +263,18 @@ class TakeSums:
             centred = (self["sum_cross"][0] - (mean[0] * sum_b[1] - mean[1] * sum_b[0])
                        - (sum_a[0] * mean[1] - sum_a[1] * mean[0]))
             rotation = centred / (pairs * (var_x + var_y))
+        # Per cycle of the motion's rhythm, not per frame: consecutive found frames are 1 / fps apart, and
+        # a cycle lasts 1 / f (f: the spectrum's peak). Real people circle at 0.3-0.6 Hz, the demonstrator
+        # at 0.6-1.2: per second their rotations differ by 2x, per cycle both make about a turn.
+        fps, cycle_hz = self["fps"][0], self._cycle_hz()
+        rotation = rotation * fps / (2.0 * np.pi * cycle_hz)
         mean_s = self["sum_s"][0] / n
         var_s = self["sum_s2"][0] / n - mean_s ** 2
         # E[s^2] - E[s]^2 cancels to rounding noise (~1e-16 mean^2) for a constant size: call that zero.
         var_s = var_s if var_s > 1e-12 * mean_s ** 2 else 0.0
         if mean_s <= tiny:
             return np.array([0.0, rotation, 0.0, 0.0, 0.0])
-        step = self["sum_step"][0] / pairs if pairs else 0.0
+        step = self["sum_step"][0] / pairs * fps / cycle_hz if pairs else 0.0
         # Anisotropy in hand sizes, not the scale-free log(std x / std y) of earlier versions: that ratio of
         # two tiny spreads is noise for a hand that hardly moves across the image (closer/away: its
         # standard deviation over the default dataset's training takes was 0.85, fanning's 0.26), and it
