@@ -641,12 +641,10 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
     each of :data:`REAL_IMITATION_SOURCES`, each scored by the indicator of the label and by the automated
     observer (the preset's synthetic-only model); it passes with indicator >= REAL_IMITATION_INDICATOR and
     the observer naming the label: k of n labelled clips."""
-    from gest_drake.core.ssga import SSGA2Config
     from gest_drake.imitation import nominal_take_spec
     from gest_drake.labelled_clips import count_verdicts, leave_one_condition_out
     from gest_drake.observe import observe_videos
     from gest_drake.training import dataset_takes
-    from gest_drake.scoring import observe_imitation
 
     observations = observe_videos([clip.file for clip in clips], executor=run.pool, progress=run.progress,
                                   desc="observing real clips", perception=run.perception)
@@ -657,7 +655,6 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
                conditions=[clip.condition for clip in clips], labels=labels.tolist(),
                found=[float(np.mean(o["found"])) for o in observations], presets={},
                imitation_threshold=REAL_IMITATION_INDICATOR)
-    config = SSGA2Config() if run.ssga_budget is None else SSGA2Config(evaluations_per_configuration=int(run.ssga_budget))
     # The nominal demonstrator camera at each clip's size: the camera assumed for a video without one.
     specs = [nominal_take_spec(*(int(v) for v in o["image_size"]), float(o["fps"])) for o in observations]
     labelled = [k for k in range(len(clips)) if labels[k]]
@@ -680,37 +677,57 @@ def _evaluate_real(run: _Run, folder: Path, clips: list, folders: dict) -> dict:
         imitated = {source: dict(gesture=[None] * len(clips), indicator=[None] * len(clips),
                                  observer=[None] * len(clips), passed=[None] * len(clips), followed=[None] * len(clips))
                     for source in REAL_IMITATION_SOURCES}
-        for k in labelled:
-            started = time.perf_counter()
-            observation, spec, label = observations[k], specs[k], int(labels[k])
-            chain = _chain()
-            q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
-            section["indicator"][VISUOMOTOR.name][k] = _score(label, *_end_effector_view(spec, q_visuomotor), spec.fps)
-            done = {}  # gesture -> (q, followed): a verdict that is the label is the same imitation
-            for source, gesture in zip(REAL_IMITATION_SOURCES, (label, synthetic[k], int(held_out[k]))):
-                if gesture not in done:
-                    done[gesture] = _imitate_real(model, observation, spec, q_visuomotor, gesture,
-                                                  verdicts[k].node, run.seed, config)
-                q, followed = done[gesture]
+        started = time.perf_counter()
+        calls = [(observations[k], specs[k].to_json(), int(labels[k]),
+                  (int(labels[k]), int(synthetic[k]), int(held_out[k])), int(verdicts[k].node)) for k in labelled]
+        shared = dict(seed=run.seed, budget=run.ssga_budget, perception=run.perception,
+                      model=_model_payload(model_folder, run.pool) if run.pool is not None else model_folder)
+        if run.pool is None:
+            done = [_imitate_real_clip(*call, **shared) for call in calls]
+        else:
+            done = run.pool.map(_imitate_real_clip, calls, run.progress, f"imitating real clips ({preset})", "clip",
+                                shared=shared)
+        for k, clip in zip(labelled, done):
+            section["indicator"][VISUOMOTOR.name][k] = clip["visuomotor_indicator"]
+            for source, result in zip(REAL_IMITATION_SOURCES, clip["imitations"]):
                 entry = imitated[source]
-                entry["gesture"][k], entry["followed"][k] = int(gesture), followed
-                entry["indicator"][k] = _score(label, *_end_effector_view(spec, q), spec.fps)
-            seen = {}
-            for source in REAL_IMITATION_SOURCES:
-                entry = imitated[source]
-                gesture = entry["gesture"][k]
-                if gesture not in seen:
-                    seen[gesture] = int(observe_imitation(spec, done[gesture][0], [model], run.perception)[0])
-                entry["observer"][k] = seen[gesture]
-                entry["passed"][k] = bool(entry["indicator"][k] >= REAL_IMITATION_INDICATOR and seen[gesture] == label)
+                for key in ("gesture", "indicator", "observer", "followed"):
+                    entry[key][k] = result[key]
+                entry["passed"][k] = bool(result["indicator"] >= REAL_IMITATION_INDICATOR
+                                          and result["observer"] == labels[k])
             section["indicator"][TRAJECTORY.name][k] = imitated["synthetic"]["indicator"][k]
-            run.timings[f"real_imitation_{preset}_s"] = run.timings.get(f"real_imitation_{preset}_s", 0.0) + (
-                time.perf_counter() - started)
+        run.timings[f"real_imitation_{preset}_s"] = time.perf_counter() - started
         for entry in imitated.values():
             entry["k"] = sum(1 for k in labelled if entry["passed"][k])
             entry["n"] = len(labelled)
         section["imitation"] = imitated
     return out
+
+
+def _imitate_real_clip(observation: dict, spec_json: dict, label: int, gestures: tuple, verdict_node: int,
+                       seed: int, budget: int | None, perception, model) -> dict:
+    """One labelled real clip's imitations in a worker (``model``: a :func:`_model_payload` or folder): the
+    visuomotor one's indicator of ``label``, and per gesture of ``gestures`` (one per
+    REAL_IMITATION_SOURCES) the trajectory-mode imitation's gesture, indicator of ``label``, observer verdict
+    and what it followed; a gesture given twice is one imitation."""
+    from gest_drake.core.ssga import SSGA2Config
+    from gest_drake.demonstrator.take import TakeSpec
+    from gest_drake.scoring import observe_imitation
+
+    model = _model(model)
+    spec = TakeSpec.from_json(spec_json)
+    config = SSGA2Config() if budget is None else SSGA2Config(evaluations_per_configuration=int(budget))
+    chain = _chain()
+    q_visuomotor = model.imitation_joint_angles(observation, chain.position_lower, chain.position_upper)
+    done = {}  # gesture -> its imitation's scores
+    for gesture in gestures:
+        if gesture not in done:
+            q, followed = _imitate_real(model, observation, spec, q_visuomotor, gesture, verdict_node, seed, config)
+            done[gesture] = dict(gesture=int(gesture), followed=followed,
+                                 indicator=_score(label, *_end_effector_view(spec, q), spec.fps),
+                                 observer=int(observe_imitation(spec, q, [model], perception)[0]))
+    return dict(visuomotor_indicator=_score(label, *_end_effector_view(spec, q_visuomotor), spec.fps),
+                imitations=[done[gesture] for gesture in gestures])
 
 
 def _imitate_real(model, observation: dict, spec, q_visuomotor: np.ndarray, gesture: int, verdict_node: int,
