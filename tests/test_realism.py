@@ -20,9 +20,12 @@ from gest_drake.demonstrator.take import TakeSpec, sample_negative_take, sample_
 from gest_drake.demonstrator.webcam import DISTANCE_M, MIXED_FPS, MIXED_SIZES
 from gest_drake.errors import InvalidArgument
 
-# sha256 of the JSON of plan_dataset(per_gesture=3, train_per_gesture=1, random=2) before realistic takes
-# existed (computed with the code of main at 0e487e3): the default takes' draws must never change.
-DEFAULT_PLAN_SHA256 = "b56cc83d9b5af66e1e1718317988cfae059848bc2642fa49cacfad65fece6811"
+# sha256 of the JSON of plan_dataset(per_gesture=3, train_per_gesture=1, random=2) computed with the code of
+# main at 0e487e3, before realistic takes existed: the default takes' draws must never change. The draws
+# come from numpy's Generator, whose streams numpy may change between releases: this hash is 0e487e3's
+# under numpy 2.4.6 (the 2026-12-17 hash, b56cc83d..., was made under the numpy of that day). The same
+# code at 0e487e3 gives this hash under numpy 2.4.6, so a mismatch here is our change, not numpy's.
+DEFAULT_PLAN_SHA256 = "afa56728a2a96b67385c10ef050ca1120619b86be3eca3234b9a3ae090124313"
 
 
 def _plan_hash(takes) -> str:
