@@ -34,16 +34,34 @@ import numpy as np
 from gest_drake.errors import GestDrakeError
 
 CHECKOUT = Path(__file__).resolve().parents[1]
-ANNOTATIONS = CHECKOUT / "tests" / "data" / "real_hand_points.csv"
-FACE_BOXES = CHECKOUT / "tests" / "data" / "real_face_boxes.csv"
 CONDITIONS = ("2m_Clear", "2m_Cluttered", "3m_Clear", "3m_Cluttered")
 
 
+def _checkouts() -> list[Path]:
+    """Where the project's checkout may be: the package's parent (an editable install) and the current
+    folder (``pip install .`` puts the package in site-packages, away from the checkout it was run from)."""
+    return list(dict.fromkeys([CHECKOUT, Path.cwd().resolve()]))
+
+
+def _project_file(relative: str) -> Path:
+    """A file kept in the checkout (not in the installed package): the first of :func:`_checkouts` that has it."""
+    candidates = [root / relative for root in _checkouts()]
+    return next((path for path in candidates if path.exists()), candidates[0])
+
+
+ANNOTATIONS = _project_file("tests/data/real_hand_points.csv")
+FACE_BOXES = _project_file("tests/data/real_face_boxes.csv")
+
+
 def real_data_dir() -> Path:
-    """The folder of the shared real clips: ``$GEST_DRAKE_REAL_DATA`` or ``../shared/data/real`` beside the
-    checkout (it may not exist; callers check)."""
+    """The folder of the shared real clips: ``$GEST_DRAKE_REAL_DATA``, else ``../shared/data/real`` beside the
+    checkout (the package's, or the current folder's when the package is installed elsewhere); it may not
+    exist (callers check)."""
     configured = os.environ.get("GEST_DRAKE_REAL_DATA")
-    return Path(configured) if configured else CHECKOUT.parent / "shared" / "data" / "real"
+    if configured:
+        return Path(configured)
+    candidates = [root.parent / "shared" / "data" / "real" for root in _checkouts()]
+    return next((path for path in candidates if path.is_dir()), candidates[0])
 
 
 @dataclass(frozen=True)

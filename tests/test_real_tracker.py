@@ -67,7 +67,17 @@ def test_real_data_dir_follows_the_environment(monkeypatch, tmp_path):
     monkeypatch.setenv("GEST_DRAKE_REAL_DATA", str(tmp_path))
     assert realclips.real_data_dir() == tmp_path
     monkeypatch.delenv("GEST_DRAKE_REAL_DATA")
-    assert realclips.real_data_dir() == realclips.CHECKOUT.parent / "shared" / "data" / "real"
+    # Without it: ../shared/data/real beside the package's checkout, else beside the current folder (a
+    # `pip install .` puts the package in site-packages, away from the checkout the tests run in).
+    checkout = tmp_path / "checkout"
+    checkout.mkdir()
+    (tmp_path / "shared" / "data" / "real").mkdir(parents=True)
+    monkeypatch.chdir(checkout)
+    beside_package = realclips.CHECKOUT.parent / "shared" / "data" / "real"
+    expected = beside_package if beside_package.is_dir() else tmp_path / "shared" / "data" / "real"
+    assert realclips.real_data_dir() == expected
+    (tmp_path / "shared" / "data" / "real").rmdir()
+    assert realclips.real_data_dir() == beside_package  # neither: the first place, for the skip message
 
 
 def test_no_gesture_clips_come_from_the_labels(tmp_path):
