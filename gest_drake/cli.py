@@ -331,9 +331,8 @@ def _add_demo(subparsers) -> None:
                     "of random motion), trains the default preset, evaluates both presets and both imitation "
                     "modes with the automated observer (report.md beside the papers' tables), and records one "
                     "trajectory-mode imitation per gesture to a self-contained HTML file. SSGA-2 runs a quarter "
-                    "of the paper's budget (250 T evaluations). Measured: 386 CPU-seconds, 16 minutes on a "
-                    "shared 2-core machine under a load of 10-17 (about 4 minutes on two quiet cores, an "
-                    "estimate from the CPU time; README, Benchmarks). Running it again on the same DIR needs --force (it replaces the model, report and "
+                    "of the paper's budget (250 T evaluations). Measured: 176 s of wall time, 212 CPU-seconds, "
+                    "on a 2-core machine (README, Benchmarks). Running it again on the same DIR needs --force (it replaces the model, report and "
                     "recordings) and reuses the dataset.",
         formatter_class=_HelpFormatter)
     parser.add_argument("--out", default="gest-drake-demo", metavar="DIR", help="folder for everything")

@@ -1,4 +1,4 @@
-"""``gest-drake demo``: the whole job on built-in defaults (386 CPU-seconds; README, Benchmarks).
+"""``gest-drake demo``: the whole job on built-in defaults (176 s wall, 212 CPU-seconds on 2 cores; README, Benchmarks).
 
 1. Render a small dataset of the simulated demonstrator (4 gestures x 8 takes, half to train, and a few
    takes of random motion).
