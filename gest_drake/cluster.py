@@ -52,29 +52,6 @@ TASKS_PER_THREAD = 2
 _SAME_VERSIONS = ("gest-drake", "numpy", "scipy", "opencv-python-headless", "drake")
 
 
-class InProcess:
-    """Every task in this process, one after the other (``--jobs 1``)."""
-
-    remote = False
-    workers = 1
-
-    def map(self, function: Callable, argument_lists: Sequence[tuple], progress: bool = False, desc: str = "",
-            unit: str = "it", shared: dict | None = None, on_result: Callable | None = None) -> list:
-        """See gest_drake.parallel.ProcessPool.map."""
-        from gest_drake.parallel import ProcessPool
-
-        return ProcessPool(1).map(function, argument_lists, progress, desc, unit, shared, on_result)
-
-    def close(self) -> None:
-        pass
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
 class DaskExecutor:
     """The workers of a Dask cluster, through a ``distributed.Client`` connected to its scheduler.
 
@@ -306,11 +283,9 @@ def open_executor(jobs: int = 1, scheduler: str | None = None, announce: bool = 
         return DaskExecutor(scheduler, announce=announce)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InvalidArgument("jobs", f"must be an integer >= 1, not {jobs!r}")
-    if jobs == 1:
-        return InProcess()
     from gest_drake.parallel import ProcessPool
 
-    return ProcessPool(jobs)
+    return ProcessPool(jobs)  # jobs == 1: every task in this process, one after the other
 
 
 @contextlib.contextmanager
