@@ -15,7 +15,7 @@ from gest_drake.core.camera import image_to_pixel
 from gest_drake.core.noise import frame_rng
 from gest_drake.core.webcam import WebcamLook, apply_webcam
 from gest_drake.demonstrator.dataset import make_settings, plan_dataset
-from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE
+from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE, WEBCAM_NEGATIVE_KINDS
 from gest_drake.demonstrator.take import TakeSpec, sample_negative_take, sample_take, take_seed
 from gest_drake.demonstrator.webcam import DISTANCE_M, MIXED_FPS, MIXED_SIZES
 from gest_drake.errors import InvalidArgument
@@ -66,7 +66,10 @@ def test_framing_format_and_performance_ranges():
     rates = {s.fps for s in specs}
     assert rates <= set(MIXED_FPS) and min(rates) >= 15 and max(rates) <= 30 and len(rates) >= 3
     frequencies = np.array([s.motion.frequency_hz for s in specs])
-    assert frequencies.min() >= 0.5 and frequencies.max() <= 2.0 and np.ptp(frequencies) > 1.0
+    assert frequencies.min() >= 0.25 and frequencies.max() <= 2.0 and np.ptp(frequencies) > 1.0
+    # fanning and rotating as slow as the real clips' person (0.25-0.6 Hz) too; greeting, closer/away >= 0.5
+    slow = [s.gesture for s in specs if s.motion.frequency_hz < 0.5]
+    assert slow and set(slow) <= {2, 3}
     amplitudes = np.array([s.motion.amplitude for s in specs])
     assert np.ptp(amplitudes) > 0.4
     # Without --mixed-format the size and rate are the dataset's.
@@ -86,7 +89,9 @@ def test_the_person_is_anywhere_in_the_frame():
 
 
 def _tiny(spec: TakeSpec, seconds: float = 0.6, size=(96, 72), fps=15.0) -> TakeSpec:
-    motion = dataclasses.replace(spec.motion, cycles=spec.motion.frequency_hz * seconds)
+    # the performance alone, without the person's lead-in from rest (a few frames of the motion)
+    style = {k: v for k, v in spec.motion.style.items() if k == "variant"}
+    motion = dataclasses.replace(spec.motion, cycles=spec.motion.frequency_hz * seconds, style=style)
     return dataclasses.replace(spec, width=size[0], height=size[1], fps=fps, motion=motion)
 
 
@@ -178,7 +183,7 @@ def test_webcam_pipeline_clips_highlights_and_adds_noise():
 def test_motion_blur_smears_a_fast_hand():
     from gest_drake.demonstrator.scene import render_take
 
-    fast = _first(lambda s: s.realism.shutter > 0.8 and s.motion.frequency_hz > 1.6, gesture=3)
+    fast = _first(lambda s: s.realism.shutter > 0.8 and s.motion.frequency_hz > 1.4, gesture=3)
     rendered = render_take(_tiny(fast, seconds=0.4, size=(160, 120), fps=15.0))
     assert rendered.truth["blur_samples"].max() >= 2
 
@@ -227,7 +232,10 @@ def test_negatives_in_a_dataset_plan():
     takes = plan_dataset(per_gesture=4, train_per_gesture=2, negatives=10, realism=True)
     negatives = [t for t in takes if t.gesture == NONE]
     assert [t.take_id for t in negatives] == [f"none_{i:03d}" for i in range(10)]
-    assert [t.motion.random_terms["negative"] for t in negatives] == list(NEGATIVE_KINDS) * 2
+    kinds = list(WEBCAM_NEGATIVE_KINDS) * 2
+    assert [t.motion.random_terms["negative"] for t in negatives] == kinds[:10]
+    default = [t for t in plan_dataset(per_gesture=4, train_per_gesture=2, negatives=10) if t.gesture == NONE]
+    assert [t.motion.random_terms["negative"] for t in default] == list(NEGATIVE_KINDS) * 2
     assert [t.split for t in negatives] == ["train"] * 5 + ["validation"] * 5
     assert len({t.seed for t in takes}) == len(takes)
     assert all(t.realism is not None for t in negatives)
@@ -270,3 +278,121 @@ def test_cli_refuses_mixed_format_without_realism(tmp_path, capsys):
     errors = capsys.readouterr().err.strip().splitlines()
     assert len(errors) == 2 and "mixed" in errors[0] and "realism" in errors[0] and "negatives" in errors[1]
     assert not out_dir.exists()
+
+
+# ---------------------------------------------------------------------------------- webcam performances
+# The shared real clips' person (measured on their tracked hand path, in widths of the Haar face box,
+# ~0.16 m on a person): "vertical" moves the hand 2.6-3.6 face widths (0.42-0.58 m) up and down at
+# 0.25-0.6 Hz, the circles are 1.5-2.5 face widths (0.25-0.4 m) across. Realistic takes must cover that.
+REAL_VERTICAL_M = (0.42, 0.58)
+REAL_CIRCLE_M = (0.25, 0.40)
+
+
+def _cycles_truth(spec):
+    """The kinematic truth of a take over its cycles alone (after the lead-in, before any lowering):
+    hand path in the image (px, y up), the hand in world (m), and the frame times."""
+    from gest_drake.demonstrator.motion import performance_envelope
+    from gest_drake.demonstrator.scene import _demonstrator_plant, kinematic_truth
+
+    truth = kinematic_truth(spec)
+    plant = _demonstrator_plant(spec)
+    context = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName("hand_center")
+    world = []
+    for q in truth["joint_angles"]:
+        plant.SetPositions(context, q)
+        world.append(frame.CalcPoseInWorld(context).translation())
+    on = performance_envelope(spec.motion, spec.times) >= 1.0
+    return truth["hand_px"][on], np.asarray(world)[on], spec.times[on], truth
+
+
+def _webcam_takes(gesture, count=24, seed=11):
+    return [sample_take(f"g{gesture}", gesture, "train", take_seed(seed, gesture, k), realism=True)
+            for k in range(count)]
+
+
+def _tempo_hz(times, signal):
+    """The strongest frequency of ``signal`` (periodogram on a fine grid, 0.1-3 Hz)."""
+    grid = np.linspace(0.1, 3.0, 600)
+    centred = signal - signal.mean()
+    power = np.abs(np.exp(-2j * np.pi * grid[:, None] * times[None]) @ centred) ** 2
+    return grid[int(np.argmax(power))]
+
+
+def test_webcam_fanning_is_a_hand_up_and_down_at_the_real_clips_extent():
+    from gest_drake.demonstrator.gestures import WEBCAM_VARIANTS
+
+    takes = _webcam_takes(2)
+    variants = {t.motion.style["variant"] for t in takes}
+    assert variants == set(WEBCAM_VARIANTS["hand_fan"])  # the paper's hand fan and both whole-arm variants
+    heights = []
+    for spec in takes:
+        path, world, times, _ = _cycles_truth(spec)
+        width, height = np.ptp(path, axis=0)
+        # taller than wide on screen (the paper's hand fan, elbow and wrist, the least so)
+        assert height > (1.1 if spec.motion.style["variant"] == "hand_fan" else 2.0) * width, (spec.motion.style, width,
+                                                                                               height)
+        travel = np.ptp(world[:, 2])
+        if spec.motion.style["variant"] != "hand_fan":
+            heights.append(travel)
+            assert 0.2 <= travel <= 0.8, (spec.motion.style, travel)  # a whole arm's travel, not more
+        # its tempo, measured on the path, is the drawn one, within the realistic range
+        assert 0.25 <= spec.motion.frequency_hz <= 2.0 and spec.motion.cycles >= 1.25
+        assert abs(_tempo_hz(times, path[:, 1]) - spec.motion.frequency_hz) < 0.15 * spec.motion.frequency_hz + 0.05
+    # the whole-arm variants cover the real clips' measured extent
+    assert min(heights) < REAL_VERTICAL_M[0] and max(heights) > REAL_VERTICAL_M[1]
+
+
+def test_webcam_rotating_is_a_counterclockwise_circle_at_the_real_clips_size():
+    from gest_drake.demonstrator.gestures import WEBCAM_VARIANTS
+
+    takes = _webcam_takes(3)
+    assert {t.motion.style["variant"] for t in takes} == set(WEBCAM_VARIANTS["arm_circle"])
+    sizes = []
+    for spec in takes:
+        path, world, times, _ = _cycles_truth(spec)
+        assert _signed_area(path) > 0, spec.motion.style  # counterclockwise on screen (y up)
+        width, height = np.ptp(path, axis=0)
+        assert 0.6 < width / height < 1.6  # round, not a line
+        sizes.append(max(np.ptp(world[:, 0]), np.ptp(world[:, 2])))
+        assert abs(_tempo_hz(times, path[:, 0]) - spec.motion.frequency_hz) < 0.15 * spec.motion.frequency_hz + 0.05
+    assert min(sizes) < REAL_CIRCLE_M[0] and max(sizes) > REAL_CIRCLE_M[1]
+    # slow like the real clips' person as well as fast
+    tempos = [t.motion.frequency_hz for t in takes]
+    assert min(tempos) < 0.45 and max(tempos) > 1.2
+
+
+def test_webcam_takes_start_from_the_arm_at_rest():
+    takes = _webcam_takes(2, count=12) + _webcam_takes(3, count=12)
+    led = [t for t in takes if "raise_s" in t.motion.style]
+    assert 0.5 * len(takes) < len(led) < len(takes)  # most takes, not all
+    for spec in led:
+        _, _, _, truth = _cycles_truth(spec)
+        # the first frame: the hand hangs below the shoulder; the take lasts lead-in + cycles + ending
+        assert truth["hand_px"][0, 1] < truth["shoulder_px"][0, 1] - 0.05 * spec.height
+        assert spec.num_frames == int(round(spec.motion.duration_s * spec.fps))
+        assert spec.motion.duration_s > spec.motion.cycles / spec.motion.frequency_hz
+
+
+def test_webcam_negatives_at_the_real_clips_scale():
+    from gest_drake.demonstrator.negatives import sample_webcam_negative
+
+    for k in range(6):
+        circle = sample_negative_take("n", "circle_cw", "validation", take_seed(5, NONE, k), realism=True)
+        path, world, _, _ = _cycles_truth(circle)
+        assert _signed_area(path) < 0, circle.motion.style  # clockwise on screen, both variants
+        sweep = sample_negative_take("n", "sweep", "validation", take_seed(5, NONE, 10 + k), realism=True)
+        path, world, _, _ = _cycles_truth(sweep)
+        assert np.ptp(path[:, 0]) > 2.5 * np.ptp(path[:, 1]) and np.ptp(world[:, 0]) > 0.25  # wide, whole arm
+        for spec in (circle, sweep):
+            assert 0.25 <= spec.motion.frequency_hz <= 2.0 and spec.motion.cycles >= 1.25
+    variants = {sample_negative_take("n", "circle_cw", "validation", take_seed(5, NONE, k), realism=True)
+                .motion.style["variant"] for k in range(12)}
+    assert variants == {"arm_circle", "arm_side_circle"}
+    shrug = sample_negative_take("n", "shrug", "validation", take_seed(5, NONE, 3), realism=True)
+    _, _, _, truth = _cycles_truth(shrug)
+    # the forearm comes up and out to the side of the body, to about the shoulder's height, and back
+    assert truth["hand_px"][:, 1].max() > truth["shoulder_px"][0, 1] - 0.1 * shrug.height
+    assert truth["hand_px"][0, 1] < truth["shoulder_px"][0, 1] - 0.05 * shrug.height
+    with pytest.raises(ValueError, match="shrug"):
+        sample_webcam_negative("wave", np.random.default_rng(0))

@@ -26,7 +26,7 @@ import numpy as np
 
 from gest_drake.core.gestures import GESTURES
 from gest_drake.demonstrator.gestures import RANDOM
-from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE
+from gest_drake.demonstrator.negatives import NEGATIVE_KINDS, NONE, WEBCAM_NEGATIVE_KINDS
 from gest_drake.demonstrator.take import (DEFAULT_FPS, DEFAULT_SIZE, TakeSpec, sample_negative_take, sample_take,
                                           take_seed)
 from gest_drake.errors import GestDrakeError, InvalidArgument
@@ -197,9 +197,11 @@ def plan_takes(settings: DatasetSettings) -> list[TakeSpec]:
         takes.append(sample_take(f"random_{index:03d}", RANDOM, "validation",
                                  take_seed(settings.seed, RANDOM, index), settings.width, settings.height,
                                  settings.fps, settings.glove, **look))
+    # Realistic takes cycle through the webcam kinds (with the shrug), default ones through the first five.
+    kinds = WEBCAM_NEGATIVE_KINDS if settings.realism else NEGATIVE_KINDS
     for index in range(settings.negatives):
         split = "train" if index < settings.negatives_train else "validation"
-        takes.append(sample_negative_take(f"none_{index:03d}", NEGATIVE_KINDS[index % len(NEGATIVE_KINDS)], split,
+        takes.append(sample_negative_take(f"none_{index:03d}", kinds[index % len(kinds)], split,
                                           take_seed(settings.seed, NONE, index), settings.width, settings.height,
                                           settings.fps, settings.glove, **look))
     return takes

@@ -19,18 +19,38 @@ names the key of its motion in :data:`MOTIONS`, registered here: ``forearm_swing
 - 4 closer/away: from a bent arm with the hand in front of the chest to a straight arm with the palm
   towards the camera and back, along the camera's line of sight (all six joints move): the hand's
   image size swings by a large factor while its image position moves little.
+
+How people perform them on webcams (realistic takes, ``dataset --realism``; :data:`WEBCAM_VARIANTS`,
+:func:`sample_webcam_motion`): the shared real clips show a person who starts with the arm hanging at
+rest, raises it into the gesture and performs it with the whole arm, slowly (0.25-0.6 Hz): "vertical"
+moves the hand up and down 3.5-5.5 hand sizes (a hand size: the tracked sqrt(area)), the circles are 2.5-4
+hand sizes across. A realistic take therefore draws one of its gesture's variants, each still the paper's
+gesture (fanning: the hand up and down, taller than wide; rotating: a counterclockwise circle on screen):
+
+- fanning: ``hand_fan`` (the paper's: elbow and wrist), ``arm_front`` (shoulder flexion with the elbow:
+  the raised arm moves the hand up and down in front of the body), ``arm_side`` (the upper arm out to
+  the side, forearm up, shoulder abduction with the elbow: the hand goes up and down beside the head,
+  as in the real clips);
+- rotating: ``arm_circle`` (the paper's, up to 1.6x its size) and ``arm_side_circle`` (the hand circles
+  beside the body at shoulder height, abduction and elbow in quadrature);
+- greeting and closer/away: the paper's motion;
+
+at 0.25-2 Hz (log-uniform; greeting and closer/away 0.5-2 Hz) for at least 1.25 cycles, after a rest of
+0-1.2 s and a raise of 0.5-1.2 s from the hanging arm (most takes), sometimes lowered at the end
+(MotionParams.style). Default takes have no style: their trajectories are the paper's, as always.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
 from gest_drake.core.gestures import GESTURES
-from gest_drake.demonstrator.motion import LOWER, UPPER, MotionParams
+from gest_drake.demonstrator.motion import (LOWER, UPPER, WEBCAM_FREQUENCY_HZ, MotionParams, blend_from_rest,
+                                            log_uniform, sample_lead_in, webcam_cycles)
 from gest_drake.demonstrator.negatives import NONE, negative_trajectory
 
 RANDOM = "random"
@@ -103,6 +123,69 @@ MOTIONS: dict[str, Motion] = {
 }
 
 
+# How people perform the gestures on webcams (module doc), by motion key and variant name. The paper's
+# motion is always one variant (under its own key). Poses solved on the demonstrator's forward kinematics
+# (nominal body), sizes at amplitude 1: arm_front moves the hand 0.51 m up and down, arm_side 0.34 m
+# (width a sixth of the height or less), arm_circle draws a 0.33 m circle, arm_side_circle 0.34 x 0.38 m.
+# The real clips' person (face box ~0.16 m): "vertical" 0.45-0.6 m tall, circles 0.25-0.4 m across.
+WEBCAM_VARIANTS: dict[str, dict[str, Motion]] = {
+    "forearm_swing": {"forearm_swing": MOTIONS["forearm_swing"]},
+    "hand_fan": {
+        "hand_fan": MOTIONS["hand_fan"],
+        "arm_front": periodic_motion(pose=[0.90, 0.30, 0.0, 1.00, 0.0, 0.0],
+                                     amplitude=[0.30, 0.0, 0.0, 0.30, 0.0, 0.25], webcam_amplitude_range=(0.6, 1.2)),
+        "arm_side": periodic_motion(pose=[0.0, 1.00, -1.50, 1.45, 0.0, 0.0],
+                                    amplitude=[0.0, 0.45, 0.0, -0.22, 0.0, 0.15], webcam_amplitude_range=(0.8, 1.6)),
+    },
+    "arm_circle": {
+        "arm_circle": periodic_motion(pose=[0.90, 0.35, 0.0, 0.50, 0.0, 0.0],
+                                      amplitude=[0.28, 0.28, 0.0, 0.0, 0.0, 0.0],
+                                      phase=[0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0],
+                                      webcam_amplitude_range=(0.6, 1.4)),
+        # The elbow leads abduction by a quarter period: counterclockwise on screen.
+        "arm_side_circle": periodic_motion(pose=[0.0, 1.30, -1.50, 1.45, 0.0, 0.0],
+                                           amplitude=[0.0, 0.40, 0.0, 0.44, 0.0, 0.0],
+                                           phase=[0.0, 0.0, 0.0, np.pi / 2, 0.0, 0.0],
+                                           webcam_amplitude_range=(0.6, 1.3)),
+    },
+    "reach_along_ray": {"reach_along_ray": MOTIONS["reach_along_ray"]},
+}
+# Greeting and closer/away: not in the real clips; kept at the tempo realistic takes always had.
+WEBCAM_FREQUENCY_HZ_OTHERS = (0.5, 2.0)
+# Amplitude of a realistic take's performance, for a variant without a range of its own.
+WEBCAM_AMPLITUDE = (0.6, 1.4)
+
+
+def _variants_of(gesture) -> dict[str, Motion]:
+    """A gesture's webcam variants; a gesture without any (a registered fifth one): its motion alone."""
+    key = GESTURES[gesture].motion
+    return WEBCAM_VARIANTS.get(key) or {key: motion_of(gesture)}
+
+
+def webcam_variant(gesture, variant: str) -> Motion:
+    """The Motion of ``gesture``'s webcam variant ``variant`` (ValueError for an unknown one)."""
+    variants = _variants_of(gesture)
+    if variant not in variants:
+        raise ValueError(f"gesture {gesture!r} has no webcam variant {variant!r} (it has: {', '.join(variants)})")
+    return variants[variant]
+
+
+def sample_webcam_motion(gesture, motion: MotionParams, rng: np.random.Generator) -> MotionParams:
+    """A realistic take's performance of ``gesture`` (module doc), drawn from ``rng``; the default
+    take's ``motion`` gives its start phase and pose offset."""
+    variants = _variants_of(gesture)
+    names = list(variants)
+    variant = names[int(rng.integers(len(names)))]
+    performed = variants[variant]
+    amplitude_range = performed.webcam_amplitude_range or WEBCAM_AMPLITUDE
+    low, high = WEBCAM_FREQUENCY_HZ if len(names) > 1 else WEBCAM_FREQUENCY_HZ_OTHERS
+    frequency = log_uniform(rng, low, high)
+    amplitude = float(rng.uniform(*amplitude_range))
+    cycles = webcam_cycles(frequency, rng)
+    style = dict(variant=variant, **sample_lead_in(rng))
+    return replace(motion, frequency_hz=frequency, amplitude=amplitude, cycles=cycles, style=style)
+
+
 def motion_of(gesture) -> Motion:
     """The demonstrator's motion for a gesture id (ValueError for an unknown gesture or motion)."""
     if isinstance(gesture, bool) or gesture not in GESTURES:
@@ -151,6 +234,10 @@ def joint_trajectory(gesture, motion: MotionParams, times: np.ndarray) -> np.nda
         phase = np.asarray(terms["phase"])[None]
         wave = np.sum(amp * np.sin(2 * np.pi * freq * t[..., None] + phase), axis=-1)
         q = np.asarray(terms["centre"])[None] + wave
-    else:
+    elif not motion.style:
         q = motion_of(gesture).trajectory(motion, t)
+    else:  # a realistic take: its webcam variant, after the lead-in from rest (MotionParams.style)
+        performed = webcam_variant(gesture, motion.style.get("variant", GESTURES[gesture].motion))
+        q = blend_from_rest(performed.trajectory(motion, t - motion.lead_s), motion, t[:, 0])
     return np.clip(q, LOWER, UPPER)
+

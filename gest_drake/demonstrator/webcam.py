@@ -12,10 +12,15 @@ A realistic take differs from a default one in what it shows and in how it is fi
 - the camera: motion blur (sub-frames averaged over the exposure), then gest_drake.core.webcam's
   pipeline: white balance off, exposure that clips windows, vignetting, lens softness, shot and read
   noise with chroma noise, and Motion-JPEG compression at a low quality;
-- the performance: 0.5-2 Hz, amplitude 0.6-1.4 of the nominal one.
+- the performance: as people perform the gestures on webcams (gest_drake.demonstrator.gestures,
+  "How people perform them on webcams"): whole-arm variants of fanning and rotating besides the paper's,
+  0.25-2 Hz, at least 1.25 cycles, amplitude 0.6-1.6 of the variant's nominal one, most takes starting
+  from the arm at rest; the negatives likewise (gest_drake.demonstrator.negatives.sample_webcam_negative),
+  and a shrug among them.
 
-Everything is drawn from the take's seed through a second generator (``realism_rng``), so the draws of
-a default take are untouched: ``sample_take(..., realism=False)`` is bit for bit what it was.
+Everything is drawn from the take's seed through a second generator (``realism_rng``; the performance
+through a third, ``performance_rng``), so the draws of a default take are untouched:
+``sample_take(..., realism=False)`` is bit for bit what it was.
 """
 
 from __future__ import annotations
@@ -33,8 +38,6 @@ from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER
 MIXED_SIZES = ((160, 120), (320, 180), (320, 240), (640, 360), (640, 480))
 MIXED_FPS = (15.0, 20.0, 24.0, 25.0, 30.0)
 DISTANCE_M = (1.5, 4.0)
-FREQUENCY_HZ = (0.5, 2.0)
-AMPLITUDE = (0.6, 1.4)
 SHORT_SLEEVE_SHARE = 0.6
 
 _MESH = "package://gest_drake/meshes/"
@@ -118,6 +121,12 @@ class Realism:
 def realism_rng(seed: int) -> np.random.Generator:
     """The generator of a take's realism draws: derived from the take's seed, apart from its default draws."""
     return np.random.default_rng(np.random.SeedSequence([int(seed), 0x7EBCA3]))
+
+
+def performance_rng(seed: int) -> np.random.Generator:
+    """The generator of a realistic take's performance (gesture variant, tempo, lead-in): apart from the
+    room and camera draws, so tuning the performance leaves the filming as it was."""
+    return np.random.default_rng(np.random.SeedSequence([int(seed), 0x7EBCA3, 0x9E57]))
 
 
 def _hsv(rng, hue, sat, val) -> tuple:
@@ -403,7 +412,8 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     """The realistic version of the default take ``spec`` (same person, colours and gesture), drawn from
     ``rng`` (:func:`realism_rng` of the take's seed). Returns the new TakeSpec."""
     from gest_drake.core.gestures import GESTURES
-    from gest_drake.demonstrator.gestures import motion_of
+    from gest_drake.demonstrator.gestures import sample_webcam_motion
+    from gest_drake.demonstrator.negatives import NONE, sample_webcam_negative
 
     if mixed_format:
         width, height = MIXED_SIZES[int(rng.integers(len(MIXED_SIZES)))]
@@ -412,11 +422,9 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
         width, height, fps = spec.width, spec.height, spec.fps
     motion = spec.motion
     if spec.gesture in GESTURES:
-        frequency = float(rng.uniform(*FREQUENCY_HZ))
-        amplitude = float(rng.uniform(*(motion_of(spec.gesture).webcam_amplitude_range or AMPLITUDE)))
-        # Keep each take 2-6 s long: more cycles when the gesture is fast.
-        cycles = float(np.clip(np.round(frequency * rng.uniform(2.0, 5.0)), 2, 10))
-        motion = replace(motion, frequency_hz=frequency, amplitude=amplitude, cycles=cycles)
+        motion = sample_webcam_motion(spec.gesture, motion, performance_rng(spec.seed))
+    elif spec.gesture == NONE:
+        motion = sample_webcam_negative(motion.random_terms["negative"], performance_rng(spec.seed), motion)
     cluttered = bool(rng.random() < 0.7)
     room, shape = sample_room(rng, cluttered)
     # Framing: distance, field of view, camera height; the person anywhere the gesture stays in view.
