@@ -7,8 +7,9 @@ A realistic take differs from a default one in what it shows and in how it is fi
   (models/meshes/hand_open.obj, ~150 triangles) in place of the ellipsoid mitt;
 - the room: floor, ceiling, back and side walls, furniture built of boxes and low-poly meshes (sofa,
   shelves with books, table, floor lamp, plant, pictures, door) and bright windows with curtains;
-- the framing: the camera 1.5-4 m away, 0.9-1.6 m high, pitched at the person, with the person anywhere
-  in the frame (not always centred), a webcam's field of view;
+- the framing: a webcam's field of view (40-55 degrees vertically; the real clips' about 47), the camera
+  1.5-4 m away, 0.9-1.6 m high, pitched at the person, with the person anywhere in the frame (not always centred) and the arm's
+  working region, from the hand hanging at rest to the raised hand, in view;
 - the camera: motion blur (sub-frames averaged over the exposure), then gest_drake.core.webcam's
   pipeline: white balance off, exposure that clips windows, vignetting, lens softness, shot and read
   noise with chroma noise, and Motion-JPEG compression at a low quality;
@@ -38,6 +39,7 @@ from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER
 MIXED_SIZES = ((160, 120), (320, 180), (320, 240), (640, 360), (640, 480))
 MIXED_FPS = (15.0, 20.0, 24.0, 25.0, 30.0)
 DISTANCE_M = (1.5, 4.0)
+FOV_Y_DEG = (40.0, 55.0)
 SHORT_SLEEVE_SHARE = 0.6
 
 _MESH = "package://gest_drake/meshes/"
@@ -428,14 +430,17 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     cluttered = bool(rng.random() < 0.7)
     room, shape = sample_room(rng, cluttered)
     # Framing: distance, field of view, camera height; the person anywhere the gesture stays in view.
+    # A webcam's field of view (the real clips' ~47 degrees among them): at 2 m the person fills about the
+    # frame's height, from 3 m on the whole body is in view.
+    b = spec.body_scale
     distance = float(rng.uniform(*DISTANCE_M))
-    fov_y = float(rng.uniform(38.0, 50.0)) * (0.8 if width / height > 1.5 else 1.0)
+    fov_y = float(rng.uniform(*FOV_Y_DEG))
     half_h = distance * np.tan(np.deg2rad(fov_y) / 2)
     half_w = half_h * width / height
-    b = spec.body_scale
-    # The region the arm works in (x: the right arm reaches to -0.75 m; z: waist to raised hand).
+    # The region the arm works in (x: the right arm reaches to -0.75 m; z: the hand hanging at rest to the
+    # raised hand).
     x_lo, x_hi = float(np.clip(0.3 * b - 0.85 * half_w, -2.0, 2.0)), float(np.clip(-0.75 * b + 0.85 * half_w, -2.0, 2.0))
-    z_lo, z_hi = 1.9 * b - 0.85 * half_h, 0.95 * b + 0.85 * half_h
+    z_lo, z_hi = 1.9 * b - 0.85 * half_h, 0.75 * b + 0.85 * half_h
     look_x = float(rng.uniform(x_lo, x_hi)) if x_lo < x_hi else (x_lo + x_hi) / 2
     look_z = float(rng.uniform(z_lo, z_hi)) if z_lo < z_hi else (z_lo + z_hi) / 2
     look_z = float(np.clip(look_z, 0.6, 1.8))
