@@ -65,6 +65,12 @@ def som_side(train_takes: int) -> int:
 # this version: factor 1.6: 97% of gestures right, 95% of random motions unidentified; 2.0: 99% and 80%;
 # 2.2: 99% and 55% (with the version 2 features: 89/95, 97/80 and 98/70).
 SOM_REJECT_FACTOR = 2.0
+# A take (or clip) whose hand the tracker found on fewer than this share of its frames does not train the
+# classifier: its take features describe no motion (all-zero path and rhythm), and labelled with its gesture
+# they would make a "no hand" node answer that gesture (last session's realistic set: the tracker found no
+# hand in 15 of its 60 takes, which all fell on one node). The default dataset's takes are found on >= 73%
+# of their frames, so this leaves them all in.
+MIN_FOUND_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -96,6 +102,12 @@ def observation_hand_state(observation: dict) -> np.ndarray:
     """(T, 4) [found, x, y, area] from an observation dict."""
     found = np.asarray(observation["found"], dtype=float)
     return np.column_stack([found, observation["centroid"], observation["area"]])
+
+
+def found_share(observation: dict) -> float:
+    """Share of an observation's frames on which the tracker found the hand."""
+    found = np.asarray(observation["found"], dtype=float)
+    return float(found.mean()) if found.size else 0.0
 
 
 def observation_frame_features(preset: Preset | str, observation: dict) -> np.ndarray:
@@ -252,16 +264,28 @@ class GestureModel:
                           grnn_sigma=float(sigma), grnn_cv_mse={str(k): float(v) for k, v in scores.items()},
                           gesture_grnn_sigma=gesture_sigmas,
                           som=dict(rows=side, cols=side, seed=int(seed)))
+        unseen = [k for k, o in enumerate(all_observations) if found_share(o) < MIN_FOUND_SHARE]
+        if unseen:  # recorded only when there are any: the default dataset's model manifest stays as it was
+            model.info["classifier_left_out"] = dict(
+                reason=f"the tracker found the hand on fewer than {MIN_FOUND_SHARE:.0%} of the take's frames",
+                takes=len(unseen), labels=[int(all_labels[k]) for k in unseen])
         return model
 
     def fit_classifier(self, observations: list[dict], labels: list[int], seed: int = 0,
                        clip_observations: list[dict] = (), clip_labels: list[int] = ()) -> SOMClassifier:
         """The SOM classifier fitted on the take features of ``observations`` (gestures ``labels``) and of
-        a user's clips (labels 1-4, 0 for none of the four), with this model's SNN (see :meth:`fit`)."""
+        a user's clips (labels 1-4, 0 for none of the four), with this model's SNN (see :meth:`fit`); a
+        take or clip whose hand was found on fewer than MIN_FOUND_SHARE of its frames is left out."""
         if len(clip_observations) != len(clip_labels):
             raise InvalidArgument("clip_labels", "must give one label per clip observation")
-        F = np.stack([self.take_features(o) for o in list(observations) + list(clip_observations)])
+        samples = list(observations) + list(clip_observations)
         take_labels = np.concatenate([np.asarray(labels, int), np.asarray(clip_labels, int)])
+        kept = [k for k, o in enumerate(samples) if found_share(o) >= MIN_FOUND_SHARE]
+        if not np.any(take_labels[kept] > 0):
+            raise InvalidArgument("dataset", f"has no gesture take whose hand the tracker found on at least "
+                                             f"{MIN_FOUND_SHARE:.0%} of its frames: nothing to train the classifier on")
+        F = np.stack([self.take_features(samples[k]) for k in kept])
+        take_labels = take_labels[kept]
         side = som_side(len(F))
         return SOMClassifier(rows=side, cols=side, seed=seed, reject_factor=SOM_REJECT_FACTOR,
                              feature_weights=take_feature_weights(self.preset)).fit(F, take_labels)
