@@ -1,0 +1,275 @@
+"""An offline hand track of a recorded video: the causal SSGA-1 track, run backwards from the performing
+hand and held where the hand rests (issue 14, item 3).
+
+The causal tracker (gest_drake.core.hand) needs motion to find a hand: a hand hanging still beside the body
+before the gesture starts is not found, or the other hand (swaying with the body) is taken for it, and
+which hand will perform is unknowable causally then. A recorded video can be looked at twice. This module
+does, per video (numpy/OpenCV, no pydrake; the live diagram stays causal):
+
+1. Forward. :class:`~gest_drake.core.hand.HandTracker` over the frames as the perception chain runs it
+   (same configuration, seed and working view). The track splits into segments: runs of consecutive found
+   frames whose centroid moves at most the tracker's gate (``gate_frac`` of the working height) per frame.
+   The main segment is the longest one: the performing hand, moving, for most of the gesture. (Its first
+   frame is where the causal tracker took hold of it.)
+2. Backward. From the tracker's own state at the main segment's first frame (population on the hand, its
+   motion energy, the face and the skin colour calibrated on it), the same tracker steps the frames before
+   it in reverse order: the gesture played backwards, the hand returning to where it was before it started.
+3. Walk out and hold. From the main segment outwards (backwards in time over the backward pass's frames,
+   forwards over the forward pass's frames after the segment), each frame takes the pass's observation if
+   it is found within the gate of the track's last position. Otherwise the hand has stopped (the tracker
+   lets a still hand go, ``keep_motion``) or the pass is on another hand: the track holds the hand where it
+   was, followed by normalised cross-correlation (``cv2.matchTemplate``) of the grey patch around the hand
+   on the last tracked frame, within ``search_frac`` of the working height of the last position. Where that
+   match falls below ``hold_score`` the hand has left the patch: the pass's observation is taken wherever
+   it is (a new segment), or the frame is not found.
+
+The offline track has, per frame, found, the centroid (input image frame: x right, y up, origin at the
+image centre, input px), the area (input px) and where each frame came from (:data:`SOURCES`). Frames of
+the main segment are the causal track's, bit for bit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from gest_drake.core.camera import image_to_pixel, pixel_to_image
+from gest_drake.core.hand import HandConfig, HandTracker
+from gest_drake.core.opencv_threads import one_thread
+from gest_drake.errors import InvalidArgument
+
+#: per frame, where the offline track's value comes from
+NOT_FOUND, FORWARD, BACKWARD, HELD = 0, 1, 2, 3
+SOURCES = {NOT_FOUND: "not found", FORWARD: "forward (causal) pass", BACKWARD: "backward pass",
+           HELD: "held (the hand at rest, followed by template matching)"}
+
+
+@dataclass(frozen=True)
+class BacktrackConfig:
+    """Parameters of the offline pass (ours)."""
+
+    hold: bool = True  # hold a hand at rest where the passes let it go
+    backward: bool = True  # run the tracker backwards from the main segment
+    hold_score: float = 0.6  # smallest normalised cross-correlation of the held hand's patch
+    search_frac: float = 0.05  # search radius of the held hand per frame, fraction of the working height
+    patch_scale: float = 2.0  # the held patch's side, in hand sizes (sqrt of the mask's area)
+    min_patch: int = 9  # smallest patch side, working px
+
+    def __post_init__(self):
+        if not 0.0 < self.hold_score <= 1.0:
+            raise InvalidArgument("hold_score", f"must be in (0, 1], not {self.hold_score!r}")
+        if not self.search_frac > 0 or not self.patch_scale > 0 or self.min_patch < 3:
+            raise InvalidArgument("BacktrackConfig", "search_frac and patch_scale must be positive, min_patch >= 3")
+
+
+@dataclass(frozen=True)
+class OfflineTrack:
+    """The offline hand track of a video (see the module docstring).
+
+    Attributes:
+        found: (T,) bool.
+        centroid: (T, 2) the hand's centre in the input image frame (px; zeros where not found).
+        area: (T,) the hand's area in input px (a held frame keeps the area of the frame it was held from).
+        source: (T,) int8, one of :data:`SOURCES` per frame.
+        segment: (first, stop) frames of the main segment (the forward pass's longest), (0, 0) if none.
+        forward_found, forward_centroid, forward_area: the causal track itself (what the perception chain sees).
+    """
+
+    found: np.ndarray
+    centroid: np.ndarray
+    area: np.ndarray
+    source: np.ndarray
+    segment: tuple[int, int]
+    forward_found: np.ndarray
+    forward_centroid: np.ndarray
+    forward_area: np.ndarray
+
+    def hand_state(self) -> np.ndarray:
+        """(T, 4) ``[found, x, y, area]`` rows, as the perception chain's ``hand_state``."""
+        return np.column_stack([self.found.astype(float), self.centroid, self.area.astype(float)])
+
+    def counts(self) -> dict[str, int]:
+        """Frames per source."""
+        return {SOURCES[k]: int(np.sum(self.source == k)) for k in SOURCES}
+
+
+def _segments(found: np.ndarray, pixels: np.ndarray, gate: float) -> list[tuple[int, int]]:
+    """Runs [first, stop) of consecutive found frames whose position steps at most ``gate`` per frame."""
+    T = len(found)
+    step = np.full(T, np.inf)
+    step[1:] = np.hypot(*(pixels[1:] - pixels[:-1]).T)
+    starts = found & ~(np.r_[False, found[:-1]] & (step <= gate))
+    first = np.flatnonzero(starts)
+    stops = []
+    for s in first:
+        rest = np.flatnonzero(~found[s + 1:] | (step[s + 1:] > gate))
+        stops.append(int(s + 1 + rest[0]) if len(rest) else T)
+    return [(int(a), b) for a, b in zip(first, stops)]
+
+
+class _Hold:
+    """A hand at rest followed by template matching of its grey patch (working px)."""
+
+    def __init__(self, config: BacktrackConfig, height: int, width: int):
+        self.config = config
+        self.size = (height, width)
+        self.search = max(2, int(round(config.search_frac * height)))
+        self.template = None
+        self.position = None
+
+    def start(self, grey: np.ndarray, position: np.ndarray, area: float) -> None:
+        """Takes the patch around ``position`` (column, row) of ``grey`` as the template."""
+        half = max(self.config.min_patch, int(round(self.config.patch_scale * np.sqrt(max(area, 1.0))))) // 2
+        c, r = int(round(position[0])), int(round(position[1]))
+        height, width = self.size
+        r0, r1, c0, c1 = r - half, r + half + 1, c - half, c + half + 1
+        if r0 < 0 or c0 < 0 or r1 > height or c1 > width:  # at the border: a smaller patch that fits
+            half = min(half, r, c, height - 1 - r, width - 1 - c)
+            if half < 2:
+                self.template = None
+                return
+            r0, r1, c0, c1 = r - half, r + half + 1, c - half, c + half + 1
+        self.template = grey[r0:r1, c0:c1].copy()
+        self.offset = np.array([c - c0, r - r0], float)  # the hand's position inside the patch
+        self.position = np.array([c, r], float) + (position - np.round(position))
+
+    def follow(self, grey: np.ndarray) -> np.ndarray | None:
+        """The held hand's position (column, row) on ``grey``, or None when the patch no longer matches."""
+        if self.template is None:
+            return None
+        th, tw = self.template.shape
+        height, width = self.size
+        top_left = self.position - self.offset
+        c0 = int(max(round(top_left[0]) - self.search, 0))
+        r0 = int(max(round(top_left[1]) - self.search, 0))
+        c1 = int(min(round(top_left[0]) + self.search + tw, width))
+        r1 = int(min(round(top_left[1]) + self.search + th, height))
+        window = grey[r0:r1, c0:c1]
+        if window.shape[0] < th or window.shape[1] < tw:
+            return None
+        scores = cv2.matchTemplate(window, self.template, cv2.TM_CCOEFF_NORMED)
+        _, best, _, at = cv2.minMaxLoc(scores)
+        if not best >= self.config.hold_score:  # also NaN (a flat patch)
+            return None
+        self.position = np.array([c0 + at[0], r0 + at[1]], float) + self.offset
+        return self.position.copy()
+
+
+def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=None, colour=None,
+                  backtrack: BacktrackConfig | None = None) -> OfflineTrack:
+    """The offline hand track of ``frames`` (T x H x W x 3 uint8 RGB, or a sequence of such frames).
+
+    Args:
+        config, seed, colour: the tracker's (gest_drake.core.hand.HandTracker), as the perception chain uses.
+        view: the working view (gest_drake.core.view.WorkingView, e.g. ``choose_view(frames[0], W, H)``), or
+            None to track the frames as they are.
+        backtrack: the offline pass's parameters (:class:`BacktrackConfig`).
+
+    Raises:
+        InvalidArgument: no frames, or frames that are not H x W x 3 uint8 of one size.
+    """
+    backtrack = backtrack or BacktrackConfig()
+    frames = np.asarray(frames) if not isinstance(frames, np.ndarray) else frames
+    if frames.ndim != 4 or frames.shape[0] == 0 or frames.shape[3] != 3:
+        raise InvalidArgument("frames", f"must be T x H x W x 3 with T >= 1, not shape {frames.shape}")
+    tracker = HandTracker(config, colour, seed)
+    gate_frac = tracker.config.gate_frac
+    if view is not None and view.face_searched:
+        state = tracker.initial_state(None if view.face is None else view.face_to_working(view.face), True)
+    else:
+        state = tracker.initial_state()
+    T = len(frames)
+    working = [frames[k] if view is None else view.working_rgb(frames[k]) for k in range(T)]
+    height, width = working[0].shape[:2]
+    gate = gate_frac * height
+
+    def pixel(obs) -> np.ndarray:
+        return np.array(image_to_pixel(obs.centroid, width, height), float)
+
+    def to_input(obs) -> tuple[np.ndarray, float]:
+        """The observation's centroid and area in the input frame, as segment_video gives them."""
+        if view is None or view.identity:
+            return np.asarray(obs.centroid, float), float(obs.area)
+        return view.point_to_input(obs.centroid), float(int(round(view.area_to_input(obs.area))))
+
+    found = np.zeros(T, bool)
+    pixels = np.zeros((T, 2))  # working px (column, row): gating and holding
+    area = np.zeros(T)  # working px
+    xy_in = np.zeros((T, 2))  # input image frame
+    area_in = np.zeros(T)
+    # Forward, keeping the tracker's state at the first frame of the longest segment so far and of the current one
+    best_start, best_len, best_state = 0, 0, None
+    run_start, run_state = None, None
+    with one_thread():
+        for k in range(T):
+            obs, state = tracker.step(working[k], state)
+            if obs.found:
+                found[k], pixels[k], area[k] = True, pixel(obs), obs.area
+                xy_in[k], area_in[k] = to_input(obs)
+            continuing = obs.found and k > 0 and found[k - 1] and np.hypot(*(pixels[k] - pixels[k - 1])) <= gate
+            if obs.found and not continuing:
+                run_start, run_state = k, state
+            elif not obs.found:
+                run_start, run_state = None, None
+            if run_start is not None and k + 1 - run_start > best_len:
+                best_start, best_len, best_state = run_start, k + 1 - run_start, run_state
+        segment = (best_start, best_start + best_len) if best_len else (0, 0)
+
+        # Backward from the main segment's first frame, with the tracker's state there
+        back_found = np.zeros(T, bool)
+        back_pixels = np.zeros((T, 2))
+        back_area = np.zeros(T)
+        back_xy_in = np.zeros((T, 2))
+        back_area_in = np.zeros(T)
+        if backtrack.backward and best_len and segment[0] > 0:
+            state = best_state
+            for k in range(segment[0] - 1, -1, -1):
+                obs, state = tracker.step(working[k], state)
+                if obs.found:
+                    back_found[k], back_pixels[k], back_area[k] = True, pixel(obs), obs.area
+                    back_xy_in[k], back_area_in[k] = to_input(obs)
+
+    out_found = np.zeros(T, bool)
+    out_xy = np.zeros((T, 2))
+    out_area = np.zeros(T)
+    source = np.zeros(T, np.int8)
+    if best_len:
+        first, stop = segment
+        # per frame, the pass that looks at it from the main segment: backward before it, forward from it on
+        c_found, c_pixels, c_area, c_xy, c_area_in = found.copy(), pixels.copy(), area.copy(), xy_in.copy(), area_in.copy()
+        c_tag = np.full(T, FORWARD, np.int8)
+        if backtrack.backward:
+            before = slice(0, first)
+            c_found[before], c_pixels[before], c_area[before] = back_found[before], back_pixels[before], back_area[before]
+            c_xy[before], c_area_in[before], c_tag[before] = back_xy_in[before], back_area_in[before], BACKWARD
+        grey = [None] * T
+
+        def grey_of(k: int) -> np.ndarray:
+            if grey[k] is None:
+                grey[k] = cv2.cvtColor(working[k], cv2.COLOR_RGB2GRAY)
+            return grey[k]
+
+        def held_to_input(at: np.ndarray) -> np.ndarray:
+            xy = pixel_to_image(at[0], at[1], width, height)
+            return xy if view is None or view.identity else view.point_to_input(xy)
+
+        out_found[first:stop], out_xy[first:stop], out_area[first:stop] = True, xy_in[first:stop], area_in[first:stop]
+        source[first:stop] = FORWARD
+        for frames_out, last in ((range(stop, T), stop - 1), (range(first - 1, -1, -1), first)):
+            position, size, size_in, held = c_pixels[last].copy(), c_area[last], c_area_in[last], None
+            for k in frames_out:
+                if not (c_found[k] and np.hypot(*(c_pixels[k] - position)) <= gate) and backtrack.hold:
+                    if held is None:  # the pass let the hand go, or jumped away: hold it where it was
+                        held = _Hold(backtrack, height, width)
+                        held.start(grey_of(last), position, size)
+                    at = held.follow(grey_of(k))
+                    if at is not None:
+                        out_found[k], out_xy[k], out_area[k], source[k] = True, held_to_input(at), size_in, HELD
+                        position = at
+                        continue
+                if c_found[k]:  # near, or the hand left the held patch: the pass's hand, wherever it is
+                    out_found[k], out_xy[k], out_area[k], source[k] = True, c_xy[k], c_area_in[k], c_tag[k]
+                    position, size, size_in, held, last = c_pixels[k].copy(), c_area[k], c_area_in[k], None, k
+    return OfflineTrack(out_found, out_xy, out_area, source, segment, found, xy_in, area_in)
