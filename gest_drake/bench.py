@@ -413,20 +413,22 @@ def bench_tracker_real() -> list[BenchRow]:
     """The hand tracker against the hand annotations of the shared real clips (gest_drake.realclips): found
     rate, median / 90th-percentile error in hand widths, share within one hand width, frames on the face,
     per condition and overall, on all visible annotated frames and on those where the hand moves, over all
-    20 clips and over the 16 gesture clips."""
-    from gest_drake.realclips import measure_tracker
+    20 clips and over the 16 gesture clips; for the causal tracker (the perception chain's, live) and for
+    the offline track of a recorded file (gest_drake.core.backtrack: backward pass and hold)."""
+    from gest_drake.realclips import SEGMENTERS, measure_tracker
 
     rows = []
-    for clips, figures in measure_tracker().items():
-        for group, subsets in figures.items():
-            for subset, f in subsets.items():
-                label = f"{clips}, {group}, {subset}"
-                rows += [BenchRow("tracker-real", f"{label}: found", 100 * f.found, "%"),
-                         BenchRow("tracker-real", f"{label}: median error", f.median_error, "hand widths"),
-                         BenchRow("tracker-real", f"{label}: p90 error", f.p90_error, "hand widths"),
-                         BenchRow("tracker-real", f"{label}: within 1 hand width", 100 * f.within_one, "%")]
-                if subset == "all frames":
-                    rows.append(BenchRow("tracker-real", f"{label}: frames on the face", f.on_face, "frames"))
+    for tracker, segment in SEGMENTERS.items():
+        for clips, figures in measure_tracker(segment).items():
+            for group, subsets in figures.items():
+                for subset, f in subsets.items():
+                    label = f"{tracker}, {clips}, {group}, {subset}"
+                    rows += [BenchRow("tracker-real", f"{label}: found", 100 * f.found, "%"),
+                             BenchRow("tracker-real", f"{label}: median error", f.median_error, "hand widths"),
+                             BenchRow("tracker-real", f"{label}: p90 error", f.p90_error, "hand widths"),
+                             BenchRow("tracker-real", f"{label}: within 1 hand width", 100 * f.within_one, "%")]
+                    if subset == "all frames":
+                        rows.append(BenchRow("tracker-real", f"{label}: frames on the face", f.on_face, "frames"))
     return rows
 
 

@@ -155,6 +155,27 @@ def default_segmenter(frames: np.ndarray) -> list:
     return segment_video(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]))
 
 
+@dataclass(frozen=True)
+class _TrackedFrame:
+    found: bool
+    centroid: np.ndarray
+
+
+def offline_segmenter(frames: np.ndarray) -> list:
+    """The offline track of a recorded clip (gest_drake.core.backtrack.offline_track: the causal tracker of
+    :func:`default_segmenter`, run backwards from the performing hand and held where it rests), one
+    observation (found, centroid in the input image frame) per frame."""
+    from gest_drake.core.backtrack import offline_track
+    from gest_drake.core.view import choose_view
+
+    track = offline_track(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]))
+    return [_TrackedFrame(bool(f), c) for f, c in zip(track.found, track.centroid)]
+
+
+#: the trackers `gest-drake bench tracker-real` measures
+SEGMENTERS = {"causal": default_segmenter, "offline": offline_segmenter}
+
+
 def track_clips(clips: list[str], segment: Callable[[np.ndarray], list] = default_segmenter,
                 data_dir: os.PathLike | str | None = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Runs ``segment`` (frames -> one observation per frame with ``found`` and ``centroid``) on each clip;
@@ -239,6 +260,7 @@ def format_figures(figures: dict[str, dict[str, TrackerFigures]]) -> str:
     return "\n".join(lines)
 
 
-if __name__ == "__main__":  # python -m gest_drake.realclips: the tracker against the annotations
-    for name, figures in measure_tracker().items():
-        print(f"{name}:\n{format_figures(figures)}\n")
+if __name__ == "__main__":  # python -m gest_drake.realclips: the trackers against the annotations
+    for tracker, segment in SEGMENTERS.items():
+        for name, figures in measure_tracker(segment).items():
+            print(f"{tracker} tracker, {name}:\n{format_figures(figures)}\n")

@@ -85,3 +85,98 @@ def test_no_gesture_clips_come_from_the_labels(tmp_path):
     (tmp_path / "dynamic-gestures" / "labels.csv").write_text(
         "path,motion,gesture\n2m_Clear/clip_1.avi,vertical,2\n2m_Clear/clip_4.avi,none,\n3m_Clear/clip_4.avi, none ,\n")
     assert realclips.no_gesture_clips(tmp_path) == {"2m_Clear/clip_4.avi", "3m_Clear/clip_4.avi"}
+
+
+# ----- the offline track (gest_drake.core.backtrack): backward pass and hold -----
+
+@pytest.fixture(scope="module")
+def still_framed_takes():
+    """One rendered take per gesture (dataset seed 1, validation) with its first frame held for 20 frames
+    before it and its last for 20 after: the hand at rest before and after the gesture, where the causal
+    tracker (it needs motion) finds nothing; the true hand position is the take's (truth hand_px)."""
+    from gest_drake.demonstrator.scene import render_take
+    from gest_drake.demonstrator.take import sample_take, take_seed
+
+    takes = {}
+    for gesture in (1, 2, 3, 4):
+        take = render_take(sample_take(f"video_{gesture}", gesture, "validation", take_seed(1, gesture, 0)))
+        hold = lambda a: np.concatenate([np.repeat(a[:1], 20, 0), a, np.repeat(a[-1:], 20, 0)])  # noqa: E731
+        takes[gesture] = (hold(take.frames), hold(take.truth["hand_px"]), hold(np.sqrt(take.truth["hand_area_px"])))
+    return takes
+
+
+@pytest.mark.parametrize("gesture", [1, 2, 3, 4])
+def test_offline_track_finds_the_resting_hand_of_a_rendered_take(still_framed_takes, gesture):
+    """Against the rendered truth: the causal tracker finds the hand on none of the 20 still frames before the
+    gesture; the offline track finds it on every frame, on the still frames within a quarter of the hand's size
+    (sqrt of its true area) of the truth (median; measured 0.02-0.2 hand sizes, 0.2-3.2 px at 160 x 120), and
+    where it takes the causal track it is that track."""
+    from gest_drake.core.backtrack import FORWARD, HELD, offline_track
+    from gest_drake.core.hand import segment_video
+
+    frames, truth, size = still_framed_takes[gesture]
+    causal = segment_video(frames, seed=0)
+    causal_found = np.array([o.found for o in causal])
+    assert not causal_found[:20].any()
+    track = offline_track(frames, seed=0)
+    assert track.found.all()
+    assert np.array_equal(track.forward_found, causal_found)
+    error = np.hypot(*(track.centroid - truth).T) / size
+    assert np.median(error[:20]) <= 0.25 and np.median(error[-20:]) <= 0.25, (error[:20], error[-20:])
+    assert (track.source[:20] != FORWARD).all() and (track.source == HELD).any()
+    first, stop = track.segment
+    assert stop - first >= 40
+    forward = track.source == FORWARD
+    assert np.array_equal(track.centroid[forward], np.array([o.centroid for o in causal])[forward])
+
+
+def test_offline_track_of_a_still_scene_finds_nothing():
+    """No motion, no segment: nothing to run backwards from or to hold (the skin-coloured blob never moves)."""
+    from gest_drake.core.backtrack import offline_track
+
+    frames = np.zeros((8, 120, 160, 3), np.uint8)
+    frames[:] = (40, 90, 160)
+    frames[:, 50:70, 70:90] = (200, 150, 120)
+    track = offline_track(frames, seed=0)
+    assert not track.found.any() and track.segment == (0, 0) and not track.source.any()
+
+
+def test_offline_track_refuses_bad_frames():
+    from gest_drake.core.backtrack import BacktrackConfig, offline_track
+    from gest_drake.errors import InvalidArgument
+
+    with pytest.raises(InvalidArgument, match="frames"):
+        offline_track(np.zeros((0, 120, 160, 3), np.uint8))
+    with pytest.raises(InvalidArgument, match="hold_score"):
+        BacktrackConfig(hold_score=0.0)
+
+
+@pytest.fixture(scope="module")
+def offline_figures():
+    from conftest import real_data_missing
+
+    if not (realclips.real_data_dir() / "dynamic-gestures").is_dir():
+        pytest.skip(real_data_missing("dynamic-gestures"))
+    return realclips.measure_tracker(realclips.offline_segmenter)
+
+
+@pytest.mark.parametrize("condition", realclips.CONDITIONS)
+def test_offline_track_finds_the_hand_on_every_annotated_frame(offline_figures, condition):
+    """Over ALL visible annotated frames of the condition's 5 clips, the resting hand included: the offline
+    track finds a hand on every one (the causal tracker: 93-94% per condition, it misses the still hand of
+    frame 0 and of the frames before the gesture), never on the face, and on the frames where the hand moves
+    it keeps the causal tracker's accuracy on the gesture clips (median <= 0.5, >= 90% within one hand
+    width; measured 0.34-0.45 and 92.6-98.6%)."""
+    figures = offline_figures["all clips"][condition]
+    assert figures["all frames"].found == 1.0, figures["all frames"]
+    assert figures["all frames"].on_face == 0
+    moving = offline_figures["gesture clips"][condition]["moving"]
+    assert moving.median_error <= 0.5 and moving.within_one >= 0.9, moving
+
+
+def test_offline_track_over_all_frames_beats_the_causal_one(offline_figures):
+    """All 20 clips, all 400 annotated frames: within one hand width on at least 80% (causal: 77.2%; offline
+    measured 81.8%) and a 90th-percentile error of at most 3.5 hand widths (causal 5.61; offline 2.93)."""
+    total = offline_figures["all clips"]["all"]["all frames"]
+    assert total.within_one >= 0.80, total
+    assert total.p90_error <= 3.5, total
