@@ -161,12 +161,24 @@ def offline_figures():
 
 
 @pytest.mark.parametrize("condition", realclips.CONDITIONS)
+def test_offline_track_meets_the_target_over_all_frames_of_the_gesture_clips(offline_figures, condition):
+    """Issue 14's target per condition over ALL visible annotated frames of the gesture clips (clip_0-3), the
+    hand resting before and after the gesture included: median at most half a hand width, at least 90% within
+    one hand width, never on the face. The causal tracker fails it (within one hand width 82.5 / 86.2 / 91.2 /
+    81.2% in 2m_Clear, 2m_Cluttered, 3m_Clear, 3m_Cluttered; found 93.8-95%); the offline track measured 95.0 /
+    91.2 / 97.5 / 91.2%, median 0.33-0.41, found 100%."""
+    figures = offline_figures["gesture clips"][condition]["all frames"]
+    assert figures.found == 1.0, figures
+    assert figures.median_error <= 0.5 and figures.within_one >= 0.9, figures
+    assert figures.on_face == 0
+
+
+@pytest.mark.parametrize("condition", realclips.CONDITIONS)
 def test_offline_track_finds_the_hand_on_every_annotated_frame(offline_figures, condition):
-    """Over ALL visible annotated frames of the condition's 5 clips, the resting hand included: the offline
-    track finds a hand on every one (the causal tracker: 93-94% per condition, it misses the still hand of
-    frame 0 and of the frames before the gesture), never on the face, and on the frames where the hand moves
-    it keeps the causal tracker's accuracy on the gesture clips (median <= 0.5, >= 90% within one hand
-    width; measured 0.34-0.45 and 92.6-98.6%)."""
+    """All 20 clips (the no-gesture ones too): a hand found on every annotated frame (the causal tracker:
+    93-94% per condition, it misses the still hand of frame 0 and of the frames before the gesture), never on
+    the face, and on the gesture clips' moving frames the causal tracker's accuracy kept (median <= 0.5, >= 90%
+    within one hand width; measured 0.34-0.38 and 93.9-100%)."""
     figures = offline_figures["all clips"][condition]
     assert figures["all frames"].found == 1.0, figures["all frames"]
     assert figures["all frames"].on_face == 0
@@ -175,8 +187,10 @@ def test_offline_track_finds_the_hand_on_every_annotated_frame(offline_figures, 
 
 
 def test_offline_track_over_all_frames_beats_the_causal_one(offline_figures):
-    """All 20 clips, all 400 annotated frames: within one hand width on at least 80% (causal: 77.2%; offline
-    measured 81.8%) and a 90th-percentile error of at most 3.5 hand widths (causal 5.61; offline 2.93)."""
+    """All 20 clips, all 400 annotated frames: within one hand width on at least 83% (causal: 77.2%; offline
+    measured 85.2%) and a 90th-percentile error of at most 3.5 hand widths (causal 5.61; offline 2.84). Not
+    the target (>= 90%): in the no-gesture clips (clip_4, a shrug) both hands move and the track may follow
+    the one that is not annotated (3m_Cluttered/clip_4: 2 of 20 frames)."""
     total = offline_figures["all clips"]["all"]["all frames"]
-    assert total.within_one >= 0.80, total
+    assert total.within_one >= 0.83, total
     assert total.p90_error <= 3.5, total

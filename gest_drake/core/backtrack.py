@@ -22,10 +22,16 @@ does, per video (numpy/OpenCV, no pydrake; the live diagram stays causal):
    on the last tracked frame, within ``search_frac`` of the working height of the last position. Where that
    match falls below ``hold_score`` the hand has left the patch: the pass's observation is taken wherever
    it is (a new segment), or the frame is not found.
+4. The hand at rest. A hand hanging still beside the body is no moving skin, so the tracker's distal-hand
+   step (which grows the arm region by moving skin) does not reach it and its template sits on the forearm,
+   1-3 hand widths above the palm. On the frames at rest (the track below the chest, the image around it
+   still: ``rest_motion``) the hand is moved to the distal end of the skin region under the track
+   (:func:`_distal_end`, with the skin model the tracker calibrated on the face and the face for the body
+   and the hand's length). Without a face the positions stay as they are.
 
 The offline track has, per frame, found, the centroid (input image frame: x right, y up, origin at the
 image centre, input px), the area (input px) and where each frame came from (:data:`SOURCES`). Frames of
-the main segment are the causal track's, bit for bit.
+the main segment are the causal track's, bit for bit, except those at rest (step 4).
 """
 
 from __future__ import annotations
@@ -56,6 +62,23 @@ class BacktrackConfig:
     search_frac: float = 0.05  # search radius of the held hand per frame, fraction of the working height
     patch_scale: float = 2.0  # the held patch's side, in hand sizes (sqrt of the mask's area)
     min_patch: int = 9  # smallest patch side, working px
+    # A hand at rest hangs at the distal end of the arm, where the tracker's template (and so the held patch)
+    # sits short of it, on the forearm: on the frames at rest, the hand is moved to the distal end of the skin
+    # region under it (calibrated skin model of probability rest_skin / 255 or more, within rest_window hand
+    # lengths of the track), the centroid of that region's pixels within rest_palm hand lengths of its point
+    # farthest from the body (gest_drake.core.hand: the face's centre dropped by body_drop face heights).
+    # Needs the face (the tracker's, for the body and the hand's length). Chosen on the shared real clips'
+    # annotations (43 rest frames of the 16 gesture clips: within one hand width 47% -> 91%).
+    rest_refine: bool = True
+    rest_skin: int = 150
+    rest_window: float = 1.5
+    rest_palm: float = 0.5
+    # At rest: the track lies below the chest (the hand hangs beside the body) and the image barely changes
+    # around it: at most rest_motion of the pixels within a face width of it change by motion_level grey
+    # levels or more from the frame before or the frame after (on the annotated frames of the gesture clips,
+    # at the annotated hand: at rest median 0.008, 90th percentile 0.18; moving: 10th percentile 0.08).
+    rest_motion: float = 0.05
+    motion_level: int = 20
 
     def __post_init__(self):
         if not 0.0 < self.hold_score <= 1.0:
@@ -157,6 +180,31 @@ class _Hold:
         return self.position.copy()
 
 
+def _distal_end(prob8: np.ndarray, position: np.ndarray, face, hand_length: float, body_drop: float,
+                backtrack: BacktrackConfig) -> np.ndarray | None:
+    """The hand at rest near ``position`` (column, row): see ``BacktrackConfig.rest_refine``; None when no
+    skin lies near it."""
+    length = hand_length * face.width
+    anchor_u, anchor_v = face.centre[0], face.centre[1] + body_drop * face.height
+    height, width = prob8.shape
+    grow = int(np.ceil(backtrack.rest_window * length))
+    c, r = int(round(position[0])), int(round(position[1]))
+    r0, r1, c0, c1 = max(r - grow, 0), min(r + grow + 1, height), max(c - grow, 0), min(c + grow + 1, width)
+    if r1 <= r0 or c1 <= c0:
+        return None
+    skin = (prob8[r0:r1, c0:c1] >= backtrack.rest_skin).view(np.uint8)
+    n, labels = cv2.connectedComponents(skin, connectivity=8)
+    if n <= 1:
+        return None
+    ys, xs = np.nonzero(labels)
+    nearest = np.argmin((xs + c0 - position[0]) ** 2 + (ys + r0 - position[1]) ** 2)
+    ys, xs = np.nonzero(labels == labels[ys[nearest], xs[nearest]])
+    ys, xs = ys + r0, xs + c0
+    far = np.argmax((xs - anchor_u) ** 2 + (ys - anchor_v) ** 2)
+    palm = (xs - xs[far]) ** 2 + (ys - ys[far]) ** 2 <= (backtrack.rest_palm * length) ** 2
+    return np.array([xs[palm].mean(), ys[palm].mean()])
+
+
 def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=None, colour=None,
                   backtrack: BacktrackConfig | None = None) -> OfflineTrack:
     """The offline hand track of ``frames`` (T x H x W x 3 uint8 RGB, or a sequence of such frames).
@@ -216,6 +264,7 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
             if run_start is not None and k + 1 - run_start > best_len:
                 best_start, best_len, best_state = run_start, k + 1 - run_start, run_state
         segment = (best_start, best_start + best_len) if best_len else (0, 0)
+        final_state = state  # the face and the skin colour calibrated on it, after the whole video
 
         # Backward from the main segment's first frame, with the tracker's state there
         back_found = np.zeros(T, bool)
@@ -257,6 +306,7 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
 
         out_found[first:stop], out_xy[first:stop], out_area[first:stop] = True, xy_in[first:stop], area_in[first:stop]
         source[first:stop] = FORWARD
+        out_pixels = c_pixels.copy()
         for frames_out, last in ((range(stop, T), stop - 1), (range(first - 1, -1, -1), first)):
             position, size, size_in, held = c_pixels[last].copy(), c_area[last], c_area_in[last], None
             for k in frames_out:
@@ -267,9 +317,28 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
                     at = held.follow(grey_of(k))
                     if at is not None:
                         out_found[k], out_xy[k], out_area[k], source[k] = True, held_to_input(at), size_in, HELD
+                        out_pixels[k] = at
                         position = at
                         continue
                 if c_found[k]:  # near, or the hand left the held patch: the pass's hand, wherever it is
                     out_found[k], out_xy[k], out_area[k], source[k] = True, c_xy[k], c_area_in[k], c_tag[k]
                     position, size, size_in, held, last = c_pixels[k].copy(), c_area[k], c_area_in[k], None, k
+        face = final_state.face
+        if backtrack.rest_refine and face is not None:
+            colour = final_state.colour or tracker.colour
+            hc = tracker.config
+            chest = face.centre[1] + hc.body_drop * face.height
+            half = int(np.ceil(face.width))
+            rest = np.zeros(T, bool)
+            for k in np.flatnonzero(out_found & (out_pixels[:, 1] > chest)):
+                c, r = int(round(out_pixels[k, 0])), int(round(out_pixels[k, 1]))
+                window = (slice(max(r - half, 0), r + half + 1), slice(max(c - half, 0), c + half + 1))
+                moving = [float(np.mean(cv2.absdiff(grey_of(k)[window], grey_of(j)[window]) >= backtrack.motion_level))
+                          for j in (k - 1, k + 1) if 0 <= j < T]
+                rest[k] = bool(moving) and max(moving) <= backtrack.rest_motion
+            for k in np.flatnonzero(rest & out_found):
+                prob8 = colour.backproject_hsv(cv2.cvtColor(working[k], cv2.COLOR_RGB2HSV))
+                at = _distal_end(prob8, out_pixels[k], face, hc.hand_length, hc.body_drop, backtrack)
+                if at is not None:
+                    out_xy[k] = held_to_input(at)
     return OfflineTrack(out_found, out_xy, out_area, source, segment, found, xy_in, area_in)
