@@ -149,6 +149,8 @@ def test_offline_track_refuses_bad_frames():
         offline_track(np.zeros((0, 120, 160, 3), np.uint8))
     with pytest.raises(InvalidArgument, match="hold_score"):
         BacktrackConfig(hold_score=0.0)
+    with pytest.raises(InvalidArgument, match="hand"):
+        BacktrackConfig(hand="both")
 
 
 @pytest.fixture(scope="module")
@@ -194,3 +196,47 @@ def test_offline_track_over_all_frames_beats_the_causal_one(offline_figures):
     total = offline_figures["all clips"]["all"]["all frames"]
     assert total.within_one >= 0.83, total
     assert total.p90_error <= 3.5, total
+
+
+def _offline_with(hand: str):
+    from gest_drake.core.backtrack import BacktrackConfig, offline_track
+    from gest_drake.core.view import choose_view
+
+    def segment(frames):
+        track = offline_track(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]),
+                              backtrack=BacktrackConfig(hand=hand))
+        return [realclips._TrackedFrame(bool(f), c) for f, c in zip(track.found, track.centroid)]
+    return segment
+
+
+def test_offline_track_with_the_performing_hand_named(offline_figures):
+    """The person gestures with the left hand in every clip (tests/data/README.md), and in the no-gesture
+    clips (a shrug: both hands move) that hand is annotated. Named (``hand="left"``), the offline track meets
+    the target over all 400 annotated frames of the 20 clips: within one hand width on at least 90%
+    (measured 91.8%; the tracker's own choice: 86.5%), median <= 0.5, found on all, never on the face."""
+    from gest_drake.realclips import measure_tracker
+
+    total = measure_tracker(_offline_with("left"))["all clips"]["all"]["all frames"]
+    assert total.found == 1.0 and total.on_face == 0, total
+    assert total.median_error <= 0.5 and total.within_one >= 0.9, total
+    assert total.within_one > offline_figures["all clips"]["all"]["all frames"].within_one
+
+
+def test_offline_track_follows_the_hand_named():
+    """Named the person's right hand (the picture's left), the track of a shrug (3m_Cluttered/clip_4, both
+    hands move) lies on the picture's left of the face on every frame, and named the left hand on its right:
+    the option decides which hand, not the tracker's choice."""
+    from conftest import real_data_missing
+    from gest_drake.video import read_video
+
+    clip = "3m_Cluttered/clip_4.avi"
+    path = realclips.real_data_dir() / "dynamic-gestures" / clip
+    if not path.is_file():
+        pytest.skip(real_data_missing("dynamic-gestures"))
+    frames = read_video(path)
+    x0, x1, _, _ = realclips.load_face_boxes(DATA / "real_face_boxes.csv")[clip]
+    for hand, side in (("right", -1), ("left", 1)):
+        observations = _offline_with(hand)(frames)
+        xs = np.array([o.centroid[0] for o in observations if o.found])
+        assert len(xs) >= 90
+        assert np.all(side * (xs - 0.5 * (x0 + x1)) > 0), (hand, xs)

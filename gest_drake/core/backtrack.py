@@ -20,14 +20,19 @@ does, per video (numpy/OpenCV, no pydrake; the live diagram stays causal):
    lets a still hand go, ``keep_motion``) or the pass is on another hand: the track holds the hand where it
    was, followed by normalised cross-correlation (``cv2.matchTemplate``) of the grey patch around the hand
    on the last tracked frame, within ``search_frac`` of the working height of the last position. Where that
-   match falls below ``hold_score`` the hand has left the patch: the pass's observation is taken wherever
-   it is (a new segment), or the frame is not found.
+   match falls below ``hold_score`` the hand has left the patch, or when the pass's hand away from it is on
+   a segment of the pass that spans ``switch_extent`` gates or more (it moves: a gesture goes on there), the
+   pass's observation is taken wherever it is, or the frame is not found.
 4. The hand at rest. A hand hanging still beside the body is no moving skin, so the tracker's distal-hand
    step (which grows the arm region by moving skin) does not reach it and its template sits on the forearm,
    1-3 hand widths above the palm. On the frames at rest (the track below the chest, the image around it
    still: ``rest_motion``) the hand is moved to the distal end of the skin region under the track
    (:func:`_distal_end`, with the skin model the tracker calibrated on the face and the face for the body
    and the hand's length). Without a face the positions stay as they are.
+
+Which hand (``BacktrackConfig.hand``): by default the tracker's choice (the longest segment). When both
+hands move (a shrug) the video alone cannot say which one is meant; the user may name the person's left or
+right hand, and the tracker is then shown only that side of the body below the face.
 
 The offline track has, per frame, found, the centroid (input image frame: x right, y up, origin at the
 image centre, input px), the area (input px) and where each frame came from (:data:`SOURCES`). Frames of
@@ -62,6 +67,10 @@ class BacktrackConfig:
     search_frac: float = 0.05  # search radius of the held hand per frame, fraction of the working height
     patch_scale: float = 2.0  # the held patch's side, in hand sizes (sqrt of the mask's area)
     min_patch: int = 9  # smallest patch side, working px
+    # The held hand is let go (the pass's hand taken) when the pass's hand, away from it, is on a segment of its track (consecutive found frames, steps
+    # within the gate) whose positions span switch_extent gates or more: that hand moves, the held one does
+    # not (a gesture goes on there; the tracker lost the hand at a fast turn and holding kept the wrong spot).
+    switch_extent: float = 1.0
     # A hand at rest hangs at the distal end of the arm, where the tracker's template (and so the held patch)
     # sits short of it, on the forearm: on the frames at rest, the hand is moved to the distal end of the skin
     # region under it (calibrated skin model of probability rest_skin / 255 or more, within rest_window hand
@@ -79,10 +88,19 @@ class BacktrackConfig:
     # at the annotated hand: at rest median 0.008, 90th percentile 0.18; moving: 10th percentile 0.08).
     rest_motion: float = 0.05
     motion_level: int = 20
+    # Which hand performs: "either" (the tracker's choice: the longest segment), or the person's "left" or
+    # "right" (facing the camera, the person's left hand is on the picture's right). With one named, the
+    # tracker is given frames whose other side below the face (the pixels beyond the face's centre column,
+    # under its box) is a flat grey: the other hand cannot be followed. Needs the face of the working view
+    # (gest_drake.core.view.choose_view); without one the frames are tracked whole. A prior the user gives
+    # (which hand they gesture with); when both hands move (a shrug) the video alone cannot say which.
+    hand: str = "either"
 
     def __post_init__(self):
         if not 0.0 < self.hold_score <= 1.0:
             raise InvalidArgument("hold_score", f"must be in (0, 1], not {self.hold_score!r}")
+        if self.hand not in ("either", "left", "right"):
+            raise InvalidArgument("hand", f"must be 'either', 'left' or 'right', not {self.hand!r}")
         if not self.search_frac > 0 or not self.patch_scale > 0 or self.min_patch < 3:
             raise InvalidArgument("BacktrackConfig", "search_frac and patch_scale must be positive, min_patch >= 3")
 
@@ -231,6 +249,14 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
     T = len(frames)
     working = [frames[k] if view is None else view.working_rgb(frames[k]) for k in range(T)]
     height, width = working[0].shape[:2]
+    if backtrack.hand != "either" and view is not None and view.face is not None:
+        face = view.face_to_working(view.face)
+        centre = int(round(face.centre[0]))
+        below = int(min(max(np.ceil(face.top + face.height), 0), height))
+        cols = slice(0, max(centre, 0)) if backtrack.hand == "left" else slice(min(centre + 1, width), width)
+        for k in range(T):
+            working[k] = working[k].copy()
+            working[k][below:, cols] = 128
     gate = gate_frac * height
 
     def pixel(obs) -> np.ndarray:
@@ -307,10 +333,21 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
         out_found[first:stop], out_xy[first:stop], out_area[first:stop] = True, xy_in[first:stop], area_in[first:stop]
         source[first:stop] = FORWARD
         out_pixels = c_pixels.copy()
+        # the extent of the pass's segment through each frame (the passes' own frame order: segments are
+        # symmetric in time, so the backward pass's segments are found on its frames in time order as well)
+        extent = np.zeros(T)
+        for part in (slice(0, first), slice(first, T)):
+            offset = part.start
+            for a, b in _segments(c_found[part], c_pixels[part], gate):
+                points = c_pixels[part][a:b]
+                span = np.hypot(*(points.max(axis=0) - points.min(axis=0)))
+                extent[offset + a:offset + b] = span
         for frames_out, last in ((range(stop, T), stop - 1), (range(first - 1, -1, -1), first)):
             position, size, size_in, held = c_pixels[last].copy(), c_area[last], c_area_in[last], None
             for k in frames_out:
-                if not (c_found[k] and np.hypot(*(c_pixels[k] - position)) <= gate) and backtrack.hold:
+                moving_away = c_found[k] and extent[k] >= backtrack.switch_extent * gate
+                if not (c_found[k] and np.hypot(*(c_pixels[k] - position)) <= gate) and backtrack.hold \
+                        and not (held is not None and moving_away):
                     if held is None:  # the pass let the hand go, or jumped away: hold it where it was
                         held = _Hold(backtrack, height, width)
                         held.start(grey_of(last), position, size)
