@@ -272,6 +272,13 @@ def _add_observe(subparsers) -> None:
     parser.add_argument("--json", action="store_true",
                         help="print the results as JSON Lines: one object per frame (frame, time_s, found, "
                              "centroid, area, theta, histogram, direction)")
+    parser.add_argument("--offline", action="store_true",
+                        help="also record the offline hand track of the file (offline_hand: found, x, y, area per "
+                             "frame; offline_source): the causal track run backwards from the performing hand and "
+                             "held where it rests (gest_drake.core.backtrack); the other arrays stay causal")
+    parser.add_argument("--hand", choices=("either", "left", "right"), default="either",
+                        help="with --offline: the person's hand that performs (left: on the picture's right); "
+                             "either: the tracker's choice")
     _add_seed(parser, "seed of the SSGA-1 tracker")
     _add_glove(parser)
     parser.set_defaults(run=_run_observe, parser=parser)
@@ -287,7 +294,14 @@ def _run_observe(args: argparse.Namespace) -> int:
     check_video_file(args.video)
     if args.out:
         check_output_file(args.out, "out")
-    result = observe(args.video, _perception(args), keep_mst=args.mst, progress=not args.json)
+    offline = None
+    if args.offline:
+        from gest_drake.core.backtrack import BacktrackConfig
+
+        offline = BacktrackConfig(hand=args.hand)
+    elif args.hand != "either":
+        raise InvalidArgument("hand", "needs --offline (the live, causal tracker follows whichever hand moves)")
+    result = observe(args.video, _perception(args), keep_mst=args.mst, progress=not args.json, offline=offline)
     from gest_drake.observe import check_hand_found, face_fallback_line
 
     check_hand_found(result, args.video)
@@ -301,7 +315,9 @@ def _run_observe(args: argparse.Namespace) -> int:
             print(line)
     else:
         found = result["found"]
-        print(f"{args.video}: {len(found)} frames, hand found on {found.mean():.0%}"
+        offline_line = (f"; offline track: found on {np.mean(result['offline_hand'][:, 0] > 0.5):.0%}"
+                        if "offline_hand" in result else "")
+        print(f"{args.video}: {len(found)} frames, hand found on {found.mean():.0%}{offline_line}"
               + (f"; wrote {args.out}" if args.out else ""))
     return 0
 

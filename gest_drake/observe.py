@@ -21,7 +21,7 @@ from gest_drake.errors import GestDrakeError, InvalidArgument
 
 
 def observe(source, perception: PerceptionConfig | None = None, seed: int | None = None, keep_mst: bool = False,
-            progress: bool = False) -> dict:
+            progress: bool = False, offline=None) -> dict:
     """Observes any frame source (gest_drake.sources) or video file with the perception diagram.
 
     Args:
@@ -29,10 +29,81 @@ def observe(source, perception: PerceptionConfig | None = None, seed: int | None
         perception: the perception settings and tracker (default: PerceptionConfig()).
         seed: the tracker's seed, in place of ``perception.seed``.
         keep_mst, progress: see gest_drake.diagrams.run_perception.
+        offline: a gest_drake.core.backtrack.BacktrackConfig (or True for its defaults) to add the offline
+            hand track of a recorded source (:func:`offline_hand`) under ``offline_hand`` (T x 4: found, x,
+            y, area, as the causal ``found``/``centroid``/``area``) and ``offline_source`` (T: where each frame
+            came from, gest_drake.core.backtrack.SOURCES). The observation's ``found``, ``centroid``,
+            ``area`` and everything computed from the hand (theta, histogram, features) stay the causal
+            tracker's; ``hand_track`` says so ("causal"; without ``offline`` there is no such key and they are
+            the causal tracker's as well). :func:`with_offline_hand` swaps them.
     """
     from gest_drake.diagrams import build_perception_diagram, run_perception
+    from gest_drake.sources import as_frame_source
 
-    return run_perception(build_perception_diagram(source, perception, seed), keep_mst=keep_mst, progress=progress)
+    source = as_frame_source(source)
+    observation = run_perception(build_perception_diagram(source, perception, seed), keep_mst=keep_mst,
+                                 progress=progress)
+    if offline is not None and offline is not False:
+        observation["hand_track"] = "causal"
+        track = offline_hand(source, perception, seed, None if offline is True else offline)
+        observation["offline_hand"] = track.hand_state()
+        observation["offline_source"] = track.source.astype(np.int8)
+    return observation
+
+
+def offline_hand(source, perception: PerceptionConfig | None = None, seed: int | None = None, backtrack=None):
+    """The offline hand track of a recorded source (gest_drake.core.backtrack.offline_track: the causal
+    SSGA-1 track run backwards from the performing hand and held where it rests), with the perception
+    chain's tracker settings, seed and working view. Reads the frames again (all in memory).
+
+    Args:
+        source: a video file's path, a gest_drake.sources.VideoFile or FrameArray.
+        perception, seed: as :func:`observe`'s.
+        backtrack: a gest_drake.core.backtrack.BacktrackConfig (default: its defaults).
+
+    Raises:
+        GestDrakeError: a source that is not recorded (a live camera, the simulated camera) or a tracker
+            other than SSGA-1 (``perception.tracker``).
+    """
+    from gest_drake.core.backtrack import offline_track
+    from gest_drake.diagrams import working_view
+    from gest_drake.sources import FrameArray, VideoFile, as_frame_source
+    from gest_drake.video import read_video
+
+    perception = perception or PerceptionConfig()
+    source = as_frame_source(source)
+    if perception.tracker is not None:
+        raise GestDrakeError("the offline hand track runs SSGA-1 (the default tracker), not a tracker of "
+                             "perception.tracker")
+    if isinstance(source, VideoFile):
+        frames = read_video(source.path)
+    elif isinstance(source, FrameArray):
+        frames = np.stack([source._reader.frame(k) for k in range(source.num_frames)])
+    else:
+        raise GestDrakeError(f"{getattr(source, 'name', source)}: the offline hand track needs a recorded video "
+                             "(a file or frames in memory), not a live source")
+    colour = None if isinstance(perception.colour, str) and perception.colour == "skin" else perception.colour_model()
+    return offline_track(frames, perception.hand, perception.seed if seed is None else seed,
+                         working_view(source, perception), colour, backtrack)
+
+
+def with_offline_hand(observation: dict) -> dict:
+    """A copy of ``observation`` whose ``found``, ``centroid`` and ``area`` are its offline hand track
+    (``offline_hand``, from :func:`observe` with ``offline``), ``hand_track`` "offline". theta, histogram and
+    direction stay the causal chain's (the flow is computed in the causal hand's mask).
+
+    Raises:
+        GestDrakeError: the observation has no ``offline_hand``.
+    """
+    if "offline_hand" not in observation:
+        raise GestDrakeError("the observation has no offline hand track (observe with offline=True)")
+    hand = np.asarray(observation["offline_hand"], float)
+    out = dict(observation)
+    out["found"] = hand[:, 0] > 0.5
+    out["centroid"] = hand[:, 1:3].copy()
+    out["area"] = hand[:, 3].copy()
+    out["hand_track"] = "offline"
+    return out
 
 
 def check_hand_found(observation: dict, name) -> None:

@@ -161,19 +161,27 @@ class _TrackedFrame:
     centroid: np.ndarray
 
 
-def offline_segmenter(frames: np.ndarray) -> list:
+def offline_segmenter(frames: np.ndarray, hand: str = "either") -> list:
     """The offline track of a recorded clip (gest_drake.core.backtrack.offline_track: the causal tracker of
-    :func:`default_segmenter`, run backwards from the performing hand and held where it rests), one
-    observation (found, centroid in the input image frame) per frame."""
-    from gest_drake.core.backtrack import offline_track
+    :func:`default_segmenter`, run backwards from the performing hand and held where it rests; ``hand``: the
+    person's hand named, BacktrackConfig.hand), one observation (found, centroid in the input image frame)
+    per frame."""
+    from gest_drake.core.backtrack import BacktrackConfig, offline_track
     from gest_drake.core.view import choose_view
 
-    track = offline_track(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]))
+    track = offline_track(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]),
+                          backtrack=BacktrackConfig(hand=hand))
     return [_TrackedFrame(bool(f), c) for f, c in zip(track.found, track.centroid)]
 
 
+def offline_left_segmenter(frames: np.ndarray) -> list:
+    """:func:`offline_segmenter` with the person's left hand named: the hand that performs in every shared
+    clip (tests/data/README.md), and the one annotated in the no-gesture clips."""
+    return offline_segmenter(frames, "left")
+
+
 #: the trackers `gest-drake bench tracker-real` measures
-SEGMENTERS = {"causal": default_segmenter, "offline": offline_segmenter}
+SEGMENTERS = {"causal": default_segmenter, "offline": offline_segmenter, "offline, left hand named": offline_left_segmenter}
 
 
 def track_clips(clips: list[str], segment: Callable[[np.ndarray], list] = default_segmenter,

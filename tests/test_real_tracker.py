@@ -199,14 +199,7 @@ def test_offline_track_over_all_frames_beats_the_causal_one(offline_figures):
 
 
 def _offline_with(hand: str):
-    from gest_drake.core.backtrack import BacktrackConfig, offline_track
-    from gest_drake.core.view import choose_view
-
-    def segment(frames):
-        track = offline_track(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]),
-                              backtrack=BacktrackConfig(hand=hand))
-        return [realclips._TrackedFrame(bool(f), c) for f, c in zip(track.found, track.centroid)]
-    return segment
+    return lambda frames: realclips.offline_segmenter(frames, hand)
 
 
 def test_offline_track_with_the_performing_hand_named(offline_figures):
@@ -240,3 +233,37 @@ def test_offline_track_follows_the_hand_named():
         xs = np.array([o.centroid[0] for o in observations if o.found])
         assert len(xs) >= 90
         assert np.all(side * (xs - 0.5 * (x0 + x1)) > 0), (hand, xs)
+
+
+def test_observe_records_the_offline_track_beside_the_causal_one(still_framed_takes):
+    """``observe(..., offline=True)`` adds the offline track (the same as offline_track's on the same frames)
+    and says the rest is causal; the causal arrays are those of a plain observe."""
+    from gest_drake.core.backtrack import offline_track
+    from gest_drake.observe import observe, with_offline_hand
+    from gest_drake.sources import FrameArray
+
+    frames = still_framed_takes[3][0]
+    plain = observe(FrameArray(frames, 30.0))
+    both = observe(FrameArray(frames, 30.0), offline=True)
+    assert "hand_track" not in plain and both["hand_track"] == "causal"
+    for key in ("found", "centroid", "area", "theta", "histogram"):
+        assert np.array_equal(plain[key], both[key]), key
+    track = offline_track(frames, seed=0)
+    assert np.array_equal(both["offline_hand"], track.hand_state())
+    assert np.array_equal(both["offline_source"], track.source)
+    swapped = with_offline_hand(both)
+    assert swapped["hand_track"] == "offline" and swapped["found"].all() and not plain["found"][:20].any()
+    assert np.array_equal(swapped["theta"], plain["theta"])
+    with pytest.raises(GestDrakeError, match="no offline hand track"):
+        with_offline_hand(plain)
+
+
+def test_cli_hand_needs_offline(tmp_path, capsys):
+    from gest_drake.cli import main
+    from gest_drake.video import write_video
+
+    video = tmp_path / "v.avi"
+    frames = np.zeros((4, 48, 64, 3), np.uint8)
+    write_video(video, frames, 30.0)
+    assert main(["observe", str(video), "--hand", "left"]) == 2
+    assert "--hand needs --offline" in capsys.readouterr().err
