@@ -78,13 +78,19 @@ class FaceDetector:
         max_face_frac: largest face searched, fraction of the frame's height.
         min_neighbours: the cascades' ``minNeighbors`` (more: fewer false faces, fewer faces).
         min_skin: smallest mean skin probability (default skin model) of a candidate's centre.
+        near_margin: a search near an earlier face (``detect(near=...)``) looks at its box grown by this
+            share of its size on every side ...
+        near_size: ... for faces of (low, high) times its width. The cascade's cost grows with the window
+            and the number of scales searched: 0.4 and (0.85, 1.2) cost a third of 1.0 and (0.7, 1.4), and
+            on the 20 real clips the tracker stays as accurate (gest-drake bench tracker-real).
 
     Raises:
         GestDrakeError: if OpenCV ships no cascades (opencv-python-headless 5.x).
     """
 
     def __init__(self, working_height: int = 270, min_face_frac: float = 0.04, max_face_frac: float = 0.6,
-                 min_neighbours: int = 4, min_skin: float = 0.3, max_working_height: int = 540):
+                 min_neighbours: int = 4, min_skin: float = 0.3, max_working_height: int = 540,
+                 near_margin: float = 0.4, near_size: tuple[float, float] = (0.85, 1.2)):
         if working_height < 48:
             raise InvalidArgument("working_height", f"must be at least 48 rows, not {working_height}")
         if max_working_height < working_height:
@@ -98,6 +104,10 @@ class FaceDetector:
         self.max_face_frac = float(max_face_frac)
         self.min_neighbours = int(min_neighbours)
         self.min_skin = float(min_skin)
+        if near_margin < 0 or not 0 < near_size[0] < 1 < near_size[1]:
+            raise InvalidArgument("near_margin", "must be >= 0, with near_size (low, high) around 1: 0 < low < 1 < high")
+        self.near_margin = float(near_margin)
+        self.near_size = (float(near_size[0]), float(near_size[1]))
         self._cascades = None  # loaded on first use; not pickled (worker processes load their own)
         self._skin = None  # the default skin model, built on first use
 
@@ -123,7 +133,8 @@ class FaceDetector:
         """The most confident skin-coloured frontal face of an RGB frame (H x W x 3 uint8), or None.
 
         With ``near`` (a face found on an earlier frame) only a window around it is searched (the box grown
-        by its size on every side): a cheap re-detection that follows the person. With ``thorough`` False
+        by ``near_margin`` of its size on every side, faces of ``near_size`` times its width): a cheap
+        re-detection that follows the person. With ``thorough`` False
         only the first cascade is tried (half the cost when there is no face: the periodic retries of a
         scene where none was found).
         """
@@ -133,15 +144,12 @@ class FaceDetector:
         height, width = frame.shape[:2]
         rows_searched = int(np.clip(round(1.5 * height), self.working_height, self.max_working_height))
         scale = rows_searched / height
-        grey = cv2.cvtColor(np.ascontiguousarray(frame[..., :3]), cv2.COLOR_RGB2GRAY)
-        # black bars (pillarbox or letterbox): columns / rows that are dark all along; no face lies in them
-        bar_cols = grey.max(axis=0) < 24
-        bar_rows = grey.max(axis=1) < 24
         if near is not None:
-            rows, cols = near.slices(height, width, margin=1.0)
+            rows, cols = near.slices(height, width, margin=self.near_margin)
         else:
             rows, cols = slice(0, height), slice(0, width)
-        window = grey[rows, cols]
+        picture = np.ascontiguousarray(frame[..., :3])
+        window = cv2.cvtColor(picture[rows, cols], cv2.COLOR_RGB2GRAY)
         if window.shape[0] < 8 or window.shape[1] < 8:
             return None
         small = cv2.resize(window, (max(int(round(window.shape[1] * scale)), 1), max(int(round(window.shape[0] * scale)), 1)),
@@ -149,25 +157,30 @@ class FaceDetector:
         min_size = max(24, int(round(self.min_face_frac * rows_searched)))
         max_size = max(min_size + 1, int(round(self.max_face_frac * rows_searched)))
         if near is not None:  # the same person a few frames later: a face of about the same size
-            min_size = max(min_size, int(0.7 * near.width * scale))
-            max_size = max(min_size + 1, min(max_size, int(np.ceil(1.4 * near.width * scale))))
+            low, high = self.near_size
+            min_size = max(min_size, int(low * near.width * scale))
+            max_size = max(min_size + 1, min(max_size, int(np.ceil(high * near.width * scale))))
         if min(small.shape) < min_size:
             return None
         if self._skin is None:
             self._skin = ColourModel.skin()
-        skin = None
+        bars = None
         for cascade in self._load()[:None if thorough else 1]:
             boxes, neighbours = cascade.detectMultiScale2(small, scaleFactor=1.1, minNeighbors=self.min_neighbours,
                                                           minSize=(min_size, min_size), maxSize=(max_size, max_size))
             best = None
             for (x, y, w, h), count in zip(np.asarray(boxes).reshape(-1, 4), np.asarray(neighbours).reshape(-1)):
                 box = FaceBox(cols.start + x / scale, rows.start + y / scale, w / scale, h / scale, float(count))
+                if bars is None:
+                    # black bars (pillarbox or letterbox): columns / rows dark all along; no face lies in them
+                    grey = cv2.cvtColor(picture, cv2.COLOR_RGB2GRAY)
+                    bars = grey.max(axis=0) < 24, grey.max(axis=1) < 24
                 box_rows, box_cols = box.slices(height, width)
-                if bar_cols[box_cols].any() or bar_rows[box_rows].any():
+                if bars[0][box_cols].any() or bars[1][box_rows].any():
                     continue
-                if skin is None:
-                    skin = self._skin.probability(frame[..., :3])
-                if float(skin[box.central(height, width)].mean()) < self.min_skin:
+                # the skin probability is per pixel: the box's centre alone is converted
+                centre = cv2.cvtColor(picture[box.central(height, width)], cv2.COLOR_RGB2HSV)
+                if float(self._skin.probability_hsv(centre).mean()) < self.min_skin:
                     continue
                 if best is None or box.weight > best.weight:
                     best = box
