@@ -213,3 +213,36 @@ def test_a_hand_raised_beside_the_face_is_not_taken_for_it(config):
     scale = 1.0 + 0.25 * np.sin(2 * np.pi * np.arange(5, 40) / 20)
     areas = np.array([o.area for o in observed[5:]])
     assert np.median(areas / (np.pi * 60 * scale ** 2)) > 0.85
+
+
+def test_connected_components_match_opencvs_default_and_scipy():
+    """The tracker's connected components (BBDT, for speed) against OpenCV's default algorithm (the same
+    labels, statistics and centroids: the label order decides which blob seeds the GA) and against
+    scipy.ndimage.label (the same partition into 8-connected parts)."""
+    import cv2
+    from scipy import ndimage
+
+    from gest_drake.core.hand import _components, components_with_stats
+
+    rng = np.random.default_rng(3)
+    masks = [(rng.random((93, 124)) < p).astype(np.uint8) for p in (0.02, 0.2, 0.5, 0.8)]
+    for n in (1, 4, 20):
+        m = np.zeros((60, 81), np.uint8)
+        for _ in range(n):
+            cv2.circle(m, (int(rng.integers(0, 81)), int(rng.integers(0, 60))), int(rng.integers(1, 9)), 1, -1)
+        masks.append(m)
+    masks += [np.zeros((7, 9), np.uint8), np.ones((7, 9), np.uint8)]
+    for m in masks:
+        n, labels, stats, centroids = components_with_stats(m)
+        n0, labels0, stats0, centroids0 = cv2.connectedComponentsWithStats(m, connectivity=8)
+        assert n == n0
+        np.testing.assert_array_equal(labels, labels0)
+        np.testing.assert_array_equal(stats, stats0)
+        np.testing.assert_array_equal(centroids, centroids0)
+        assert _components(m)[0] == n and np.array_equal(_components(m)[1], labels)
+        reference, count = ndimage.label(m, structure=np.ones((3, 3)))
+        assert count == n - 1
+        # the same parts: each label of one is exactly one label of the other
+        pairs = {(a, b) for a, b in zip(labels.ravel().tolist(), reference.ravel().tolist())}
+        present = len(np.unique(labels))
+        assert len(pairs) == present == len({a for a, _ in pairs}) == len({b for _, b in pairs})

@@ -16,7 +16,7 @@ Per frame (numpy/OpenCV only, no pydrake):
    ``f = C_target - eta * C_other``, with ``C_target`` the sum of ``w`` and ``C_other`` the number of
    non-target pixels (``1 - p``) inside the template. Elitist crossover, adaptive mutation, delete least
    fitness (Table 1). The population is warm-started from the previous frame's; part of it is re-seeded
-   on the blobs of moving target-colour pixels (``cv2.connectedComponentsWithStats`` at half resolution)
+   on the blobs of moving target-colour pixels (connected components at half resolution)
    so the hand is re-acquired when it re-enters the view.
 4. Output. Inside the best template (grown by ``mask_margin``), the colour probability is refined by a
    guided filter (He et al. 2013) whose guide is the grey image: JPEG/MJPEG video keeps luminance at full
@@ -643,7 +643,7 @@ class HandTracker:
                   & fresh).view(np.uint8)
         inside = (ys >= r0) & (ys < r1) & (xs >= c0) & (xs < c1)
         window[ys[inside] - r0, xs[inside] - c0] = 1
-        n, labels = cv2.connectedComponents(window, connectivity=8)
+        n, labels = _components(window)
         touched = np.zeros(n, bool)
         touched[labels[ys[inside] - r0, xs[inside] - c0]] = True
         touched[0] = False
@@ -691,7 +691,7 @@ class HandTracker:
             # wall's) or that are too dark for chroma to mean anything (the shaded side of the hand).
             rim = (contrast >= c.rim_contrast) & ((prob_w >= c.rim_p) | (grey_w <= c.rim_dark))
             selected |= rim.view(np.uint8) & template & cv2.dilate(selected, _NEIGHBOURS)
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(selected, connectivity=8)
+        n, labels, stats, _ = components_with_stats(selected)
         if n <= 1:
             return np.zeros(template.shape, bool), rows, cols
         areas = stats[1:, cv2.CC_STAT_AREA]
@@ -752,7 +752,7 @@ class HandTracker:
         persistent = (persistence >= c.face_persistence).view(np.uint8)
         # An opening cuts thin persistent skin (a picture frame's wooden edge behind the head) off the face
         persistent = cv2.morphologyEx(persistent, cv2.MORPH_OPEN, _NEIGHBOURS)
-        n, _, stats, _ = cv2.connectedComponentsWithStats(persistent, connectivity=8)
+        n, _, stats, _ = components_with_stats(persistent)
         if n <= 1:
             return None
         left, top, w, h, area = stats[1:].T
@@ -801,7 +801,7 @@ class HandTracker:
         height, width = prob8.shape
         sub = self._subsampling(height, width)
         moving = (prob8[::sub, ::sub] >= 128) & (energy[::sub, ::sub] >= 0.5)
-        n, _, stats, centroids = cv2.connectedComponentsWithStats(moving.view(np.uint8), connectivity=8)
+        n, _, stats, centroids = components_with_stats(moving.view(np.uint8))
         if n <= 1:
             return np.zeros((0, CHROMOSOME_LENGTH))
         areas = stats[1:, cv2.CC_STAT_AREA] * float(sub * sub)
@@ -810,6 +810,18 @@ class HandTracker:
             return np.zeros((0, CHROMOSOME_LENGTH))
         radius = np.clip(np.sqrt(areas[keep] / np.pi), geo.r_min, geo.r_max)
         return np.column_stack([centroids[1:][keep] * sub, np.repeat(radius[:, None], N_RADII_GENES, axis=1)])
+
+
+def components_with_stats(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """``cv2.connectedComponentsWithStats(mask, connectivity=8)`` (uint8 mask): the same labels, statistics
+    and centroids by OpenCV's block-based BBDT algorithm, which on one thread costs 55-60% of the default
+    (Spaghetti) algorithm's time on the tracker's masks (its labels are numbered in the same order)."""
+    return cv2.connectedComponentsWithStatsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_BBDT)
+
+
+def _components(mask: np.ndarray) -> tuple[int, np.ndarray]:
+    """``cv2.connectedComponents(mask, connectivity=8)`` by the BBDT algorithm (see components_with_stats)."""
+    return cv2.connectedComponentsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_BBDT)
 
 
 def _box_holds(box: tuple[slice, slice], point: np.ndarray) -> bool:
