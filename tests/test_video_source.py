@@ -29,6 +29,21 @@ def test_outputs_the_frame_shown_at_each_time():
         assert source.GetOutputPort("frame_time").Eval(context)[0] == pytest.approx(expected / 10.0)
 
 
+def test_images_of_two_contexts_are_their_own():
+    """The frame is written into each context's own port value: evaluating another context, or another time,
+    leaves an earlier value as it was."""
+    frames = colour_frames()
+    source = VideoSource(frames, fps=10.0)
+    first, second = source.CreateDefaultContext(), source.CreateDefaultContext()
+    first.SetTime(0.3)
+    second.SetTime(0.5)
+    image = source.GetOutputPort("image").Eval(first)
+    held = image.data.copy()
+    np.testing.assert_array_equal(source.GetOutputPort("image").Eval(second).data[:, :, :3], frames[5])
+    np.testing.assert_array_equal(source.GetOutputPort("image").Eval(first).data, held)
+    np.testing.assert_array_equal(held[:, :, :3], frames[3])
+
+
 def test_simulation_ends_after_the_last_frame():
     source_frames = colour_frames(count=5)
     builder = DiagramBuilder()

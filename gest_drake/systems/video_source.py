@@ -53,10 +53,26 @@ class ArrayFrames:
 
 def _to_image(rgb: np.ndarray) -> ImageRgba8U:
     image = ImageRgba8U(rgb.shape[1], rgb.shape[0])
+    _write_image(rgb, image)
+    return image
+
+
+def _write_image(rgb: np.ndarray, image: ImageRgba8U) -> None:
+    """Writes the RGB frame into ``image`` (same size), alpha 255."""
     # OpenCV writes RGB + alpha 255 straight into the image's buffer: 25x faster than numpy's strided
     # assignment of the three channels and the alpha (1.5 ms at 640 x 480)
     cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2RGBA, dst=image.mutable_data)
-    return image
+
+
+def _output_frame(output, rgb: np.ndarray) -> None:
+    """Writes the frame into an image output port's value in place: no second image and no copy of it into
+    the port (set_value copies 1.2 MB per frame at 640 x 480). Drake recomputes the port only when it is
+    evaluated after its prerequisites changed (once per frame in the perception diagram)."""
+    image = output.get_mutable_value()
+    if rgb.shape[:2] == (image.height(), image.width()):
+        _write_image(rgb, image)
+    else:  # a frame of another size (a camera that changed mode): a new image, which the segmenter refuses
+        output.set_value(_to_image(rgb))
 
 
 class VideoSource(LeafSystem):
@@ -87,7 +103,6 @@ class VideoSource(LeafSystem):
         self._fps = float(fps)
         self._num_frames = self._reader.num_frames
         width, height = self._reader.width, self._reader.height
-        self._held: tuple[int, ImageRgba8U] | None = None  # the last frame asked for, as an image
         self._added = False
         self.DeclareAbstractOutputPort("image", lambda: AbstractValue.Make(ImageRgba8U(width, height)),
                                        self._calc_image, prerequisites_of_calc={self.time_ticket()})
@@ -145,9 +160,7 @@ class VideoSource(LeafSystem):
 
     def _calc_image(self, context, output) -> None:
         k = self.frame_at(context.get_time())
-        if self._held is None or self._held[0] != k:
-            self._held = (k, _to_image(self._reader.frame(k)))
-        output.set_value(self._held[1])
+        _output_frame(output, self._reader.frame(k))
 
     def _calc_index(self, context, output) -> None:
         output.SetAtIndex(0, self.frame_at(context.get_time()))
@@ -193,7 +206,6 @@ class LiveCameraSource(LeafSystem):
         self._camera = camera
         self._latched = self.DeclareAbstractState(
             AbstractValue.Make(_Latched(np.zeros((height, width, 3), np.uint8), -1, 0.0)))
-        self._held: tuple[int, ImageRgba8U] | None = None  # the latched frame as an image
         state = {self.abstract_state_ticket(self._latched)}
         self.DeclareAbstractOutputPort("image", lambda: AbstractValue.Make(ImageRgba8U(width, height)),
                                        self._calc_image, prerequisites_of_calc=state)
@@ -216,9 +228,7 @@ class LiveCameraSource(LeafSystem):
 
     def _calc_image(self, context, output) -> None:
         latched = self._latched_value(context)
-        if self._held is None or self._held[0] != latched.index:
-            self._held = (latched.index, _to_image(latched.rgb))
-        output.set_value(self._held[1])
+        _output_frame(output, latched.rgb)
 
     def _calc_index(self, context, output) -> None:
         output.SetAtIndex(0, self._latched_value(context).index)
