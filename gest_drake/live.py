@@ -82,6 +82,7 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
     """
     from pydrake.systems.analysis import Simulator
 
+    from gest_drake.core.opencv_threads import one_thread
     from gest_drake.core.perception import PerceptionConfig
     from gest_drake.diagrams import build_imitation_diagram
     from gest_drake.core.gestures import GESTURES
@@ -113,23 +114,26 @@ def imitate_live(camera, model, meshcat=None, perception=None, on_change: Callab
     stopped_by = "end of stream"
     frames = 0
     try:
-        while max_frames is None or frames < max_frames:
-            status = simulator.AdvanceTo(frame_read_time(frames, built.fps))
-            if status.reason() == status.ReturnReason.kReachedTerminationCondition or interrupted.is_set():
-                break
-            lags.append(time.monotonic() - delivered_port.Eval(source_context)[0])
-            numbers.append(int(number_port.Eval(source_context)[0]))
-            gesture, node, _ = (float(v) for v in gesture_port.Eval(context))
-            if last is None or int(gesture) != last:
-                last = int(gesture)
-                change = dict(frame=frames, time_s=round(time.monotonic() - started, 3), gesture=last,
-                              name=GESTURES.name(last), som_node=int(node))
-                verdicts.append(change)
-                if on_change is not None:
-                    on_change(change)
-            frames += 1
-        else:
-            stopped_by = "frame limit"
+        # the perception cores run OpenCV on one thread: set it once for the loop, not per call (switching
+        # the pool costs 0.03-3 ms each time on a loaded machine, several times per frame)
+        with one_thread():
+            while max_frames is None or frames < max_frames:
+                status = simulator.AdvanceTo(frame_read_time(frames, built.fps))
+                if status.reason() == status.ReturnReason.kReachedTerminationCondition or interrupted.is_set():
+                    break
+                lags.append(time.monotonic() - delivered_port.Eval(source_context)[0])
+                numbers.append(int(number_port.Eval(source_context)[0]))
+                gesture, node, _ = (float(v) for v in gesture_port.Eval(context))
+                if last is None or int(gesture) != last:
+                    last = int(gesture)
+                    change = dict(frame=frames, time_s=round(time.monotonic() - started, 3), gesture=last,
+                                  name=GESTURES.name(last), som_node=int(node))
+                    verdicts.append(change)
+                    if on_change is not None:
+                        on_change(change)
+                frames += 1
+            else:
+                stopped_by = "frame limit"
         if interrupted.is_set():
             stopped_by = "interrupt"
     finally:

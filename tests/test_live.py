@@ -82,11 +82,26 @@ def test_the_newest_frame_is_handed_out_and_the_rest_dropped():
 
 
 def test_live_imitation_reports_changes_and_accounts_for_every_frame(small_model, rotating_video):
-    changes = []
-    with LiveCamera(0, capture=lambda index: FakeCapture(rotating_video, fps=30.0, loop=True)) as camera:
-        from gest_drake.live import imitate_live
+    import cv2
 
-        summary = imitate_live(camera, small_model, on_change=changes.append, max_frames=90)
+    changes, threads = [], []
+
+    def changed(change):
+        changes.append(change)
+        threads.append(cv2.getNumThreads())
+
+    previous = cv2.getNumThreads()
+    cv2.setNumThreads(2)
+    try:
+        with LiveCamera(0, capture=lambda index: FakeCapture(rotating_video, fps=30.0, loop=True)) as camera:
+            from gest_drake.live import imitate_live
+
+            summary = imitate_live(camera, small_model, on_change=changed, max_frames=90)
+        # the loop runs OpenCV on one thread (set once, gest_drake.core.opencv_threads.one_thread), and the
+        # caller's setting is back afterwards
+        assert threads and set(threads) == {1} and cv2.getNumThreads() == 2
+    finally:
+        cv2.setNumThreads(previous)
     assert summary.frames == 90 and summary.stopped_by == "frame limit"
     assert summary.dropped == summary.delivered - summary.frames >= 0
     assert summary.lag_s.shape == (90,) and np.all(summary.lag_s >= 0)
