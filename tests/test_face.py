@@ -93,12 +93,18 @@ def test_detector_ignores_furniture_at_the_black_bar():
 
 @pytest.mark.skipif(not (REAL / "3m_Cluttered" / "clip_1.avi").is_file(), reason=real_data_missing("dynamic-gestures"))
 def test_search_near_the_last_face_agrees_with_a_search_of_the_whole_frame():
-    """The cheap re-detection (a window of the box grown by ``near_margin`` per side, faces of ``near_size``
-    times its width) against the whole frame's search on the same frame (the reference): on frames 10, 20,
+    """The re-detection (a window of the box grown by ``near_margin`` per side, faces of ``near_size``
+    times its width; the defaults and a cheaper narrow setting) against the whole frame's search on the same frame (the reference): on frames 10, 20,
     ... 90 of four clips (2 m and 3 m, clear and cluttered), started from frame 0's face, it finds a face
     wherever the whole-frame search does (but at most one miss per clip), within a tenth of a face width of
     it (centre) and of its width within 20%."""
-    detector = FaceDetector()
+    for detector in (FaceDetector(), FaceDetector(near_margin=0.4, near_size=(0.85, 1.2))):
+        _near_agrees_with_whole(detector)
+    with pytest.raises(InvalidArgument, match="near_margin"):
+        FaceDetector(near_size=(1.2, 1.5))
+
+
+def _near_agrees_with_whole(detector):
     for clip in ("2m_Clear/clip_3.avi", "2m_Cluttered/clip_0.avi", "3m_Clear/clip_2.avi", "3m_Cluttered/clip_1.avi"):
         frames = read_video(REAL / clip)
         last = detector.detect(frames[0])
@@ -116,8 +122,6 @@ def test_search_near_the_last_face_agrees_with_a_search_of_the_whole_frame():
             assert 0.8 <= near.width / reference.width <= 1.2, (clip, k)
             last = near
         assert misses <= 1, clip
-    with pytest.raises(InvalidArgument, match="near_margin"):
-        FaceDetector(near_size=(1.2, 1.5))
 
 
 def _painted_face(hue: int, saturation: int, value: int, highlight_share: float = 0.0):

@@ -81,8 +81,9 @@ class FaceDetector:
         near_margin: a search near an earlier face (``detect(near=...)``) looks at its box grown by this
             share of its size on every side ...
         near_size: ... for faces of (low, high) times its width. The cascade's cost grows with the window
-            and the number of scales searched: 0.4 and (0.85, 1.2) cost a third of 1.0 and (0.7, 1.4), and
-            on the 20 real clips the tracker stays as accurate (gest-drake bench tracker-real).
+            and the number of scales searched (0.4 and (0.85, 1.2) cost about a third of the defaults), but
+            the box found moves a little, and the tracker's figures on the 20 real clips with it: the offline
+            track of 3m_Cluttered fell from 91.2 to 87.5% within one hand width (gest-drake bench tracker-real).
 
     Raises:
         GestDrakeError: if OpenCV ships no cascades (opencv-python-headless 5.x).
@@ -90,7 +91,7 @@ class FaceDetector:
 
     def __init__(self, working_height: int = 270, min_face_frac: float = 0.04, max_face_frac: float = 0.6,
                  min_neighbours: int = 4, min_skin: float = 0.3, max_working_height: int = 540,
-                 near_margin: float = 0.4, near_size: tuple[float, float] = (0.85, 1.2)):
+                 near_margin: float = 1.0, near_size: tuple[float, float] = (0.7, 1.4)):
         if working_height < 48:
             raise InvalidArgument("working_height", f"must be at least 48 rows, not {working_height}")
         if max_working_height < working_height:
