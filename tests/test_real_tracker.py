@@ -202,16 +202,23 @@ def _offline_with(hand: str):
     return lambda frames: realclips.offline_segmenter(frames, hand)
 
 
-def test_offline_track_with_the_performing_hand_named(offline_figures):
+@pytest.fixture(scope="module")
+def left_named_figures(offline_figures):
+    return realclips.measure_tracker(_offline_with("left"))
+
+
+@pytest.mark.parametrize("condition", realclips.CONDITIONS)
+def test_offline_track_with_the_performing_hand_named(offline_figures, left_named_figures, condition):
     """The person gestures with the left hand in every clip (tests/data/README.md), and in the no-gesture
     clips (a shrug: both hands move) that hand is annotated. Named (``hand="left"``), the offline track meets
-    the target over all 400 annotated frames of the 20 clips: within one hand width on at least 90%
-    (measured 91.8%; the tracker's own choice: 86.5%), median <= 0.5, found on all, never on the face."""
-    from gest_drake.realclips import measure_tracker
-
-    total = measure_tracker(_offline_with("left"))["all clips"]["all"]["all frames"]
-    assert total.found == 1.0 and total.on_face == 0, total
-    assert total.median_error <= 0.5 and total.within_one >= 0.9, total
+    issue 14's target per condition over ALL visible annotated frames of all 5 clips: median <= 0.5, >= 90%
+    within one hand width (measured 96 / 91 / 96 / 90% in 2m_Clear, 2m_Cluttered, 3m_Clear, 3m_Cluttered; the
+    tracker's own choice of hand 89 / 86 / 96 / 75%, the causal tracker 76 / 80 / 86 / 67%), found on all,
+    never on the face."""
+    figures = left_named_figures["all clips"][condition]["all frames"]
+    assert figures.found == 1.0 and figures.on_face == 0, figures
+    assert figures.median_error <= 0.5 and figures.within_one >= 0.9, figures
+    total = left_named_figures["all clips"]["all"]["all frames"]
     assert total.within_one > offline_figures["all clips"]["all"]["all frames"].within_one
 
 

@@ -32,7 +32,7 @@ does, per video (numpy/OpenCV, no pydrake; the live diagram stays causal):
 
 Which hand (``BacktrackConfig.hand``): by default the tracker's choice (the longest segment). When both
 hands move (a shrug) the video alone cannot say which one is meant; the user may name the person's left or
-right hand, and the tracker is then shown only that side of the body below the face.
+right hand, and only that side of the body below the face is then taken (see ``BacktrackConfig.hand``).
 
 The offline track has, per frame, found, the centroid (input image frame: x right, y up, origin at the
 image centre, input px), the area (input px) and where each frame came from (:data:`SOURCES`). Frames of
@@ -240,6 +240,27 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
     frames = np.asarray(frames) if not isinstance(frames, np.ndarray) else frames
     if frames.ndim != 4 or frames.shape[0] == 0 or frames.shape[3] != 3:
         raise InvalidArgument("frames", f"must be T x H x W x 3 with T >= 1, not shape {frames.shape}")
+    if backtrack.hand == "either" or view is None or view.face is None:
+        return _offline_track(frames, config, seed, view, colour, backtrack, None)
+    # The named hand: the tracker on the whole frames, its hands on the other side below the face not taken;
+    # where that leaves frames without a hand (the tracker followed the other one), the tracker on frames
+    # whose other side is hidden. (Hiding it always would change the track everywhere: SSGA-1 is a random
+    # search, and its population goes another way on other pixels.)
+    whole = _offline_track(frames, config, seed, view, colour, backtrack, "reject")
+    if whole.found.all():
+        return whole
+    hidden = _offline_track(frames, config, seed, view, colour, backtrack, "hide")
+    fill = ~whole.found & hidden.found
+    source = whole.source.copy()
+    source[fill] = hidden.source[fill]
+    return OfflineTrack(whole.found | hidden.found, np.where(fill[:, None], hidden.centroid, whole.centroid),
+                        np.where(fill, hidden.area, whole.area), source, whole.segment, whole.forward_found,
+                        whole.forward_centroid, whole.forward_area)
+
+
+def _offline_track(frames, config, seed, view, colour, backtrack: BacktrackConfig, side: str | None) -> OfflineTrack:
+    """:func:`offline_track` with the named hand's other side (below the face) hidden from the tracker
+    (``side`` "hide") or its hands there not taken ("reject"); None: both hands."""
     tracker = HandTracker(config, colour, seed)
     gate_frac = tracker.config.gate_frac
     if view is not None and view.face_searched:
@@ -249,14 +270,18 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
     T = len(frames)
     working = [frames[k] if view is None else view.working_rgb(frames[k]) for k in range(T)]
     height, width = working[0].shape[:2]
-    if backtrack.hand != "either" and view is not None and view.face is not None:
+    allowed = lambda px: True  # noqa: E731
+    if side is not None:
         face = view.face_to_working(view.face)
         centre = int(round(face.centre[0]))
         below = int(min(max(np.ceil(face.top + face.height), 0), height))
         cols = slice(0, max(centre, 0)) if backtrack.hand == "left" else slice(min(centre + 1, width), width)
-        for k in range(T):
-            working[k] = working[k].copy()
-            working[k][below:, cols] = 128
+        if side == "hide":
+            for k in range(T):
+                working[k] = working[k].copy()
+                working[k][below:, cols] = 128
+        else:
+            allowed = lambda px: not (px[1] >= below and cols.start <= px[0] < cols.stop)  # noqa: E731
     gate = gate_frac * height
 
     def pixel(obs) -> np.ndarray:
@@ -279,13 +304,13 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
     with one_thread():
         for k in range(T):
             obs, state = tracker.step(working[k], state)
-            if obs.found:
+            if obs.found and allowed(pixel(obs)):
                 found[k], pixels[k], area[k] = True, pixel(obs), obs.area
                 xy_in[k], area_in[k] = to_input(obs)
-            continuing = obs.found and k > 0 and found[k - 1] and np.hypot(*(pixels[k] - pixels[k - 1])) <= gate
-            if obs.found and not continuing:
+            continuing = found[k] and k > 0 and found[k - 1] and np.hypot(*(pixels[k] - pixels[k - 1])) <= gate
+            if found[k] and not continuing:
                 run_start, run_state = k, state
-            elif not obs.found:
+            elif not found[k]:
                 run_start, run_state = None, None
             if run_start is not None and k + 1 - run_start > best_len:
                 best_start, best_len, best_state = run_start, k + 1 - run_start, run_state
@@ -302,7 +327,7 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
             state = best_state
             for k in range(segment[0] - 1, -1, -1):
                 obs, state = tracker.step(working[k], state)
-                if obs.found:
+                if obs.found and allowed(pixel(obs)):
                     back_found[k], back_pixels[k], back_area[k] = True, pixel(obs), obs.area
                     back_xy_in[k], back_area_in[k] = to_input(obs)
 
