@@ -4,7 +4,9 @@ A realistic take differs from a default one in what it shows and in how it is fi
 
 - the person: full body (legs, shoes, a rounder torso), short sleeves on part of the takes (the forearms
   are skin, labelled ARM_SKIN_LABEL in the label image), an open hand with a palm and fingers
-  (models/meshes/hand_open.obj, ~150 triangles) in place of the ellipsoid mitt;
+  (models/meshes/hand_open.obj, ~150 triangles) in place of the ellipsoid mitt, and a face that OpenCV's
+  frontal-face cascade finds as it finds a real one (models/meshes/face.png on the face ellipsoid: eye
+  sockets, eyes, faint brows, nose shading, mouth; made by models/meshes/make_face_mesh.py);
 - the room: floor, ceiling, back and side walls, furniture built of boxes and low-poly meshes (sofa,
   shelves with books, table, floor lamp, plant, pictures, door) and bright windows with curtains;
 - the framing: the camera 1.5-4 m away, 0.9-1.6 m high, pitched at the person, with the person anywhere
@@ -359,16 +361,15 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
         torso.append(_visual(f"trousers_shoe_{'left' if sign > 0 else 'right'}", (sign * 0.09 * b, -0.05 * b, 0.035 * b,
                                                                                   0, 0, 0),
                              f"<box><size>{0.1 * b:.4f} {0.26 * b:.4f} {0.07 * b:.4f}</size></box>", realism.shoes_rgb))
-    # A face: eyes, brows and a mouth on the front of the face ellipsoid (centre z 1.62, front at y -0.095),
-    # named face_* (the label image's face label), so that a face detector has something to find.
-    eye, brow, lips = (0.08, 0.06, 0.05), tuple(realism.hair_rgb), tuple(float(c) for c in np.asarray(skin_rgb) * [0.8, 0.5, 0.5])
-    for sign in (-1, 1):
-        torso.append(_visual(f"face_eye_{sign}", (sign * 0.03 * b, -0.083 * b, 1.645 * b, 0, 0, 0),
-                             _mesh("sphere", 0.017 * b, 0.01 * b, 0.012 * b), eye))
-        torso.append(_visual(f"face_brow_{sign}", (sign * 0.031 * b, -0.078 * b, 1.668 * b, 0, 0, 0),
-                             f"<box><size>{0.036 * b:.4f} {0.02 * b:.4f} {0.011 * b:.4f}</size></box>", brow))
-    torso.append(_visual("face_mouth", (0, -0.082 * b, 1.572 * b, 0, 0, 0),
-                         f"<box><size>{0.036 * b:.4f} {0.02 * b:.4f} {0.009 * b:.4f}</size></box>", lips))
+    # The face: the face ellipsoid wears face.png (eyes, brows, nose shading, mouth: a multiplier of the
+    # skin colour; models/meshes/make_face_mesh.py), so that OpenCV's frontal-face cascades find it. The
+    # texture is for the cameras only: an illustration role would ignore it (and Drake warns about it).
+    _, face = visuals["skin_face"]
+    scale = face.find("geometry/mesh/scale").text
+    face.find("geometry").clear()
+    face.find("geometry").append(ET.fromstring(f"<mesh><uri>{_MESH}face.obj</uri><scale>{scale}</scale></mesh>"))
+    ET.SubElement(face.find("material"), f"{{{DRAKE_NS}}}diffuse_map").text = f"{_MESH}face.png"
+    ET.SubElement(face, f"{{{DRAKE_NS}}}illustration_properties", enabled="false")
     # The open hand (palm and fingers): the mesh's origin is the wrist.
     _, hand = visuals["hand"]
     hand.find("pose").text = "0 0 0 0 0 0"
