@@ -274,3 +274,14 @@ def test_cli_hand_needs_offline(tmp_path, capsys):
     write_video(video, frames, 30.0)
     assert main(["observe", str(video), "--hand", "left"]) == 2
     assert "--hand needs --offline" in capsys.readouterr().err
+
+
+def test_segments_by_hand():
+    from gest_drake.core.backtrack import _segments
+
+    found = np.array([False, True, True, True, False, True, True, True])
+    pixels = np.array([[0, 0], [0, 0], [3, 4], [3, 4], [0, 0], [0, 0], [20, 0], [21, 0]], float)
+    # steps 5 and 0 continue the run at gate 5; the jump of 20 px starts a new one
+    assert _segments(found, pixels, 5.0) == [(1, 4), (5, 6), (6, 8)]
+    assert _segments(found, pixels, 4.9) == [(1, 2), (2, 4), (5, 6), (6, 8)]
+    assert _segments(np.zeros(3, bool), np.zeros((3, 2)), 1.0) == []

@@ -67,9 +67,10 @@ class BacktrackConfig:
     search_frac: float = 0.05  # search radius of the held hand per frame, fraction of the working height
     patch_scale: float = 2.0  # the held patch's side, in hand sizes (sqrt of the mask's area)
     min_patch: int = 9  # smallest patch side, working px
-    # The held hand is let go (the pass's hand taken) when the pass's hand, away from it, is on a segment of its track (consecutive found frames, steps
-    # within the gate) whose positions span switch_extent gates or more: that hand moves, the held one does
-    # not (a gesture goes on there; the tracker lost the hand at a fast turn and holding kept the wrong spot).
+    # The held hand is let go (the pass's hand taken) when the pass's hand, away from it, is on a segment of
+    # the pass (consecutive found frames, steps within the gate) whose positions span switch_extent gates or
+    # more: that hand moves, the held one does not (a gesture goes on there: the tracker lost the hand at a
+    # fast turn, and holding kept the spot where it lost it).
     switch_extent: float = 1.0
     # A hand at rest hangs at the distal end of the arm, where the tracker's template (and so the held patch)
     # sits short of it, on the forearm: on the frames at rest, the hand is moved to the distal end of the skin
@@ -89,11 +90,12 @@ class BacktrackConfig:
     rest_motion: float = 0.05
     motion_level: int = 20
     # Which hand performs: "either" (the tracker's choice: the longest segment), or the person's "left" or
-    # "right" (facing the camera, the person's left hand is on the picture's right). With one named, the
-    # tracker is given frames whose other side below the face (the pixels beyond the face's centre column,
-    # under its box) is a flat grey: the other hand cannot be followed. Needs the face of the working view
-    # (gest_drake.core.view.choose_view); without one the frames are tracked whole. A prior the user gives
-    # (which hand they gesture with); when both hands move (a shrug) the video alone cannot say which.
+    # "right" (facing the camera, the person's left hand is on the picture's right). With one named, no hand
+    # is taken on the other side below the face (beyond the face's centre column, under its box); frames left
+    # without a hand so (the tracker followed the other one) are tracked again on frames whose other side is
+    # a flat grey. Needs the face of the working view (gest_drake.core.view.choose_view); without one the
+    # frames are tracked whole. A prior the user gives (which hand they gesture with): when both hands move
+    # (a shrug) the video alone cannot say which.
     hand: str = "either"
 
     def __post_init__(self):
@@ -103,6 +105,11 @@ class BacktrackConfig:
             raise InvalidArgument("hand", f"must be 'either', 'left' or 'right', not {self.hand!r}")
         if not self.search_frac > 0 or not self.patch_scale > 0 or self.min_patch < 3:
             raise InvalidArgument("BacktrackConfig", "search_frac and patch_scale must be positive, min_patch >= 3")
+        if not (0 <= self.rest_skin <= 255 and 0 <= self.motion_level <= 255):
+            raise InvalidArgument("BacktrackConfig", "rest_skin and motion_level are grey/probability levels 0-255")
+        if not (self.rest_window > 0 and self.rest_palm > 0 and 0 <= self.rest_motion <= 1 and self.switch_extent > 0):
+            raise InvalidArgument("BacktrackConfig", "rest_window, rest_palm and switch_extent must be positive, "
+                                  "rest_motion in [0, 1]")
 
 
 @dataclass(frozen=True)
@@ -115,7 +122,8 @@ class OfflineTrack:
         area: (T,) the hand's area in input px (a held frame keeps the area of the frame it was held from).
         source: (T,) int8, one of :data:`SOURCES` per frame.
         segment: (first, stop) frames of the main segment (the forward pass's longest), (0, 0) if none.
-        forward_found, forward_centroid, forward_area: the causal track itself (what the perception chain sees).
+        forward_found, forward_centroid, forward_area: the causal track itself (what the perception chain
+            sees; with a hand named, without the hands it left out on the other side).
     """
 
     found: np.ndarray
@@ -138,16 +146,13 @@ class OfflineTrack:
 
 def _segments(found: np.ndarray, pixels: np.ndarray, gate: float) -> list[tuple[int, int]]:
     """Runs [first, stop) of consecutive found frames whose position steps at most ``gate`` per frame."""
-    T = len(found)
-    step = np.full(T, np.inf)
+    found = np.asarray(found, bool)
+    step = np.full(len(found), np.inf)
     step[1:] = np.hypot(*(pixels[1:] - pixels[:-1]).T)
-    starts = found & ~(np.r_[False, found[:-1]] & (step <= gate))
-    first = np.flatnonzero(starts)
-    stops = []
-    for s in first:
-        rest = np.flatnonzero(~found[s + 1:] | (step[s + 1:] > gate))
-        stops.append(int(s + 1 + rest[0]) if len(rest) else T)
-    return [(int(a), b) for a, b in zip(first, stops)]
+    continues = found & np.r_[False, found[:-1]] & (step <= gate)  # frame k carries on frame k - 1's run
+    first = np.flatnonzero(found & ~continues)
+    stop = np.flatnonzero(found & ~np.r_[continues[1:], False]) + 1
+    return [(int(a), int(b)) for a, b in zip(first, stop)]
 
 
 class _Hold:
