@@ -9,8 +9,8 @@ A realistic take differs from a default one in what it shows and in how it is fi
   sockets, eyes, faint brows, nose shading, mouth; made by models/meshes/make_face_mesh.py);
 - the room: floor, ceiling, back and side walls, furniture built of boxes and low-poly meshes (sofa,
   shelves with books, table, floor lamp, plant, pictures, door) and bright windows with curtains;
-- the framing: a webcam's field of view (40-55 degrees vertically; the real clips' about 47), the camera
-  1.5-4 m away, 0.9-1.6 m high, pitched at the person, with the person anywhere in the frame (not always centred) and the arm's
+- the framing: a webcam's field of view (38-50 degrees vertically at 4:3, 0.8 of it at 16:9; the real
+  clips' about 31-36), the camera 1.5-4 m away, 0.9-1.6 m high, pitched at the person, with the person anywhere in the frame (not always centred) and the arm's
   working region, from the hand hanging at rest to the raised hand, in view;
 - the camera: motion blur (sub-frames averaged over the exposure), then gest_drake.core.webcam's
   pipeline: white balance off, exposure that clips windows, vignetting, lens softness, shot and read
@@ -41,7 +41,7 @@ from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER
 MIXED_SIZES = ((160, 120), (320, 180), (320, 240), (640, 360), (640, 480))
 MIXED_FPS = (15.0, 20.0, 24.0, 25.0, 30.0)
 DISTANCE_M = (1.5, 4.0)
-FOV_Y_DEG = (40.0, 55.0)
+FOV_Y_DEG = (38.0, 50.0)  # of a 4:3 frame; 0.8 of it for a wider one
 SHORT_SLEEVE_SHARE = 0.6
 
 _MESH = "package://gest_drake/meshes/"
@@ -431,11 +431,11 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     cluttered = bool(rng.random() < 0.7)
     room, shape = sample_room(rng, cluttered)
     # Framing: distance, field of view, camera height; the person anywhere the gesture stays in view.
-    # A webcam's field of view (the real clips' ~47 degrees among them): at 2 m the person fills about the
-    # frame's height, from 3 m on the whole body is in view.
+    # A webcam's field of view: the real clips' 4:3 picture spans about 31-36 degrees vertically (their
+    # face box, ~0.16 m, is 23 px of 180 at 2 m and 17.5 at 3 m); a 16:9 frame of the same sensor less.
     b = spec.body_scale
     distance = float(rng.uniform(*DISTANCE_M))
-    fov_y = float(rng.uniform(*FOV_Y_DEG))
+    fov_y = float(rng.uniform(*FOV_Y_DEG)) * (0.8 if width / height > 1.5 else 1.0)
     half_h = distance * np.tan(np.deg2rad(fov_y) / 2)
     half_w = half_h * width / height
     # The region the arm works in (x: the right arm reaches to -0.75 m; z: the hand hanging at rest to the
@@ -467,7 +467,7 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
         vignetting=float(rng.uniform(0.0, 0.45)),
         light_centre=(float(rng.uniform(-0.6, 0.6)), float(rng.uniform(-0.6, 0.3))),
         black_level=float(rng.uniform(0.0, 22.0)),
-        lens_blur_px=float(rng.uniform(0.3, 1.0)),
+        lens_blur_px=float(rng.uniform(0.2, 0.6)),  # a downscaled webcam picture is sharp-ish; more hides the face
         shot_noise=float(rng.uniform(0.03, 0.3)),
         read_noise=float(rng.uniform(0.5, 2.0)),
         chroma_noise=float(rng.uniform(0.2, 0.6)),
