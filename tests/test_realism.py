@@ -311,6 +311,12 @@ def _webcam_takes(gesture, count=24, seed=11):
             for k in range(count)]
 
 
+def _roundness(path):
+    """Minor over major axis of the path's covariance ellipse: 1 for a circle, 0 for a line."""
+    low, high = np.linalg.eigvalsh(np.cov((path - path.mean(axis=0)).T))
+    return float(np.sqrt(low / high))
+
+
 def _tempo_hz(times, signal):
     """The strongest frequency of ``signal`` (periodogram on a fine grid, 0.1-3 Hz)."""
     grid = np.linspace(0.1, 3.0, 600)
@@ -352,8 +358,7 @@ def test_webcam_rotating_is_a_counterclockwise_circle_at_the_real_clips_size():
     for spec in takes:
         path, world, times, _ = _cycles_truth(spec)
         assert _signed_area(path) > 0, spec.motion.style  # counterclockwise on screen (y up)
-        width, height = np.ptp(path, axis=0)
-        assert 0.6 < width / height < 1.6  # round, not a line
+        assert _roundness(path) > 0.4, spec.motion.style  # a circle, not a thin loop
         sizes.append(max(np.ptp(world[:, 0]), np.ptp(world[:, 2])))
         assert abs(_tempo_hz(times, path[:, 0]) - spec.motion.frequency_hz) < 0.15 * spec.motion.frequency_hz + 0.05
     assert min(sizes) < REAL_CIRCLE_M[0] and max(sizes) > REAL_CIRCLE_M[1]
@@ -381,6 +386,7 @@ def test_webcam_negatives_at_the_real_clips_scale():
         circle = sample_negative_take("n", "circle_cw", "validation", take_seed(5, NONE, k), realism=True)
         path, world, _, _ = _cycles_truth(circle)
         assert _signed_area(path) < 0, circle.motion.style  # clockwise on screen, both variants
+        assert _roundness(path) > 0.4, circle.motion.style
         sweep = sample_negative_take("n", "sweep", "validation", take_seed(5, NONE, 10 + k), realism=True)
         path, world, _, _ = _cycles_truth(sweep)
         assert np.ptp(path[:, 0]) > 2.5 * np.ptp(path[:, 1]) and np.ptp(world[:, 0]) > 0.25  # wide, whole arm

@@ -126,7 +126,7 @@ MOTIONS: dict[str, Motion] = {
 # How people perform the gestures on webcams (module doc), by motion key and variant name. The paper's
 # motion is always one variant (under its own key). Poses solved on the demonstrator's forward kinematics
 # (nominal body), sizes at amplitude 1: arm_front moves the hand 0.51 m up and down, arm_side 0.34 m
-# (width a sixth of the height or less), arm_circle draws a 0.33 m circle, arm_side_circle 0.34 x 0.38 m.
+# (width a sixth of the height or less), arm_circle draws a 0.33 m circle, arm_side_circle 0.33 m.
 # The real clips' person (face box ~0.16 m): "vertical" 0.45-0.6 m tall, circles 0.25-0.4 m across.
 WEBCAM_VARIANTS: dict[str, dict[str, Motion]] = {
     "forearm_swing": {"forearm_swing": MOTIONS["forearm_swing"]},
@@ -142,10 +142,11 @@ WEBCAM_VARIANTS: dict[str, dict[str, Motion]] = {
                                       amplitude=[0.28, 0.28, 0.0, 0.0, 0.0, 0.0],
                                       phase=[0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0],
                                       webcam_amplitude_range=(0.6, 1.4)),
-        # The elbow leads abduction by a quarter period: counterclockwise on screen.
-        "arm_side_circle": periodic_motion(pose=[0.0, 1.30, -1.50, 1.45, 0.0, 0.0],
-                                           amplitude=[0.0, 0.40, 0.0, 0.44, 0.0, 0.0],
-                                           phase=[0.0, 0.0, 0.0, np.pi / 2, 0.0, 0.0],
+        # Abduction and elbow from the inverse of their 2 x 2 Jacobian in the frontal plane at the pose, so the
+        # hand draws a round circle (axis ratio 0.97-0.99), counterclockwise on screen, 0.33 m across.
+        "arm_side_circle": periodic_motion(pose=[0.0, 1.10, -1.50, 1.60, 0.0, 0.0],
+                                           amplitude=[0.0, 0.532, 0.0, 0.696, 0.0, 0.0],
+                                           phase=[0.0, 0.0, 0.0, 2.409, 0.0, 0.0],
                                            webcam_amplitude_range=(0.6, 1.3)),
     },
     "reach_along_ray": {"reach_along_ray": MOTIONS["reach_along_ray"]},

@@ -47,9 +47,9 @@ _SHRUG = np.array([0.3, 1.0, -0.8, 1.5, 1.0, 0.0])
 _HOLD = {"face_touch": _FACE, "arms_cross": _CROSS, "shrug": _SHRUG}
 _CIRCLE = dict(pose=np.array([0.90, 0.35, 0.0, 0.50, 0.0, 0.0]), amplitude=np.array([0.28, 0.28, 0, 0, 0, 0]))
 # The circle beside the body (gest_drake.demonstrator.gestures.WEBCAM_VARIANTS' arm_side_circle), clockwise:
-# the elbow lags abduction by a quarter period.
-_SIDE_CIRCLE = dict(pose=np.array([0.0, 1.30, -1.50, 1.45, 0.0, 0.0]), amplitude=np.array([0, 0.40, 0, 0.44, 0, 0]),
-                    phase=np.array([0, 0, 0, -np.pi / 2, 0, 0]))
+# the same joint amplitudes, the elbow's phase mirrored (2 pi - 2.409).
+_SIDE_CIRCLE = dict(pose=np.array([0.0, 1.10, -1.50, 1.60, 0.0, 0.0]), amplitude=np.array([0, 0.532, 0, 0.696, 0, 0]),
+                    phase=np.array([0, 0, 0, 2 * np.pi - 2.409, 0, 0]))
 _SWEEP = dict(pose=np.array([1.57, 0.75, 0.0, 0.1, 0.0, 0.0]), amplitude=np.array([0.0, 0.65, 0.0, 0.05, 0.0, 0.0]))
 
 
