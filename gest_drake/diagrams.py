@@ -294,6 +294,7 @@ def build_imitation_diagram(source, model, meshcat=None, mode: Mode | str = VISU
     builder.Connect(stages.segmenter.GetOutputPort("hand_state"), classifier.GetInputPort("hand_state"))
     builder.Connect(stages.neurons.GetOutputPort("v1_mt"), classifier.GetInputPort("v1_mt"))
     builder.Connect(stages.history.GetOutputPort("histogram"), classifier.GetInputPort("histogram"))
+    builder.Connect(stages.segmenter.GetOutputPort("body"), classifier.GetInputPort("body"))
     # The map reads the verdict so far (a state output of the classifier: no algebraic loop).
     builder.Connect(classifier.GetOutputPort("gesture"), visuomotor.GetInputPort("gesture"))
     if not mode.plans_trajectory:

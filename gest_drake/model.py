@@ -153,7 +153,8 @@ class GestureModel:
         """(T,) the gesture (0: unidentified) the classifier recognises after frames 0..k, for each k."""
         rows = running_take_features(self.preset, observation_hand_state(observation), observation["direction"],
                                      observation["histogram"], self.pulses(observation),
-                                     int(observation["image_size"][1]), float(observation["fps"]))
+                                     int(observation["image_size"][1]), float(observation["fps"]),
+                                     observation.get("body"))
         return self.recogniser.som.predict(rows).astype(int)
 
     def imitation_joint_angles(self, observation: dict, lower: np.ndarray, upper: np.ndarray,
@@ -173,7 +174,7 @@ class GestureModel:
     def take_features(self, observation: dict) -> np.ndarray:
         return take_features(self.preset, observation_hand_state(observation), observation["direction"],
                              observation["histogram"], self.pulses(observation), int(observation["image_size"][1]),
-                             float(observation["fps"]))
+                             float(observation["fps"]), observation.get("body"))
 
     def classify(self, observation: dict) -> Verdict:
         return self.recogniser.classify(self.take_features(observation))

@@ -6,10 +6,18 @@ Everything is in the image frame (x right, y up, origin at the image centre) wit
 the image height, so a take seen at 160x120 and at 320x240 gives the same features.
 
 Body and time units of the default preset's per-take features (issue 14): the path descriptors measure
-lengths in the hand's own size s = sqrt(area), the body unit that exists in every video (the face, the
-other unit, is not found on the rendered demonstrator by OpenCV's cascades, so training takes could not
-use it: the hand size is the documented fallback, used everywhere for the same features in training and
-on real video), so the distance to the camera and the framing do not change them; times are per second
+lengths in body units, so the distance to the camera and the framing do not change them. The body unit is
+the person's face: when the perception chain knows a face (``body`` rows, gest_drake.systems.perception:
+the face box of gest_drake.core.face, kept between detections), lengths are divided by HAND_PER_FACE x
+the mean face width over the frames where it is known, i.e. they are counted in nominal hand sizes
+measured by the face (HAND_PER_FACE: the tracked hand's size per face width, 0.77 on the shared real
+clips and on the realistic demonstrator, see below). When no face is known (the papers' default
+demonstrator, which has no face a cascade finds; a take filmed too far away) the unit is the tracked
+hand's own mean size s = sqrt(area): the same unit (a nominal hand size) measured by the hand, and for a
+video without a face exactly the features of earlier versions. The size variation std(s) / mean(s) stays
+relative to the hand's own size (how much the hand grows, whatever the unit). Absolute positions are
+not in the per-take features (the descriptors use the path's centred moments), so the face's centre is
+not needed there; the GRNN's per-frame features stay in image units (Table 1). Times are per second
 or per cycle of the motion's own rhythm, and the SNN steps on its own 30 Hz clock
 (gest_drake.core.snn), so the frame rate does not change them (at the default 30 fps: per frame as
 before). A step of the hand faster than MAX_HAND_SPEED is a jump of the tracker and breaks the path.
@@ -66,6 +74,11 @@ N_RHYTHM = N_BANDS + 1
 # default dataset's tracked steps reach 26 (99.9th percentile), the tracker's jumps on real clips (from the
 # other hand at rest to the gesturing one) 80-180.
 MAX_HAND_SPEED = 40.0
+# The tracked hand's size sqrt(area) per face width (the face box of gest_drake.core.face): the body unit's
+# nominal ratio (module doc). Median over the 20 shared real clips of (median tracked hand size / median
+# face width): 0.77 (clips 0.63-0.86; 2 m: 0.70-0.86, 3 m: 0.63-0.84); realistic demonstrator takes with the
+# face found: see README "Body units".
+HAND_PER_FACE = 0.77
 TAKE_FEATURES = {p.name: N_PULSES if p.paper_features else N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM
                  for p in PRESETS}
 
@@ -130,6 +143,8 @@ _FIELDS = (
     ("direction", N_DIRECTIONS), ("angles", N_DIRECTIONS), ("pulses", N_PULSES), ("last", 4), ("fps", 1),
     # Running Fourier sums over found frames: sum of (x, y, s) e^{-i w t} and of e^{-i w t}, re and im.
     ("fourier_re", 4 * len(SPECTRUM_HZ)), ("fourier_im", 4 * len(SPECTRUM_HZ)),
+    # The person's face: frames where it is known, the sum of its width (image heights) over them.
+    ("face_frames", 1), ("sum_face", 1),
 )
 _SLICES = {}
 _offset = 0
@@ -153,7 +168,7 @@ class TakeSums:
         return self.vector[_SLICES[name]]
 
     def add(self, hand_state: np.ndarray, direction: np.ndarray, angles: np.ndarray, pulses: np.ndarray,
-            image_height: int, fps: float) -> "TakeSums":
+            image_height: int, fps: float, body: np.ndarray | None = None) -> "TakeSums":
         """Adds T frames (rows; 1-D inputs are one frame) and returns the new sums.
 
         Args:
@@ -162,12 +177,24 @@ class TakeSums:
                 (:func:`angle_distribution` of the Eq. 4 histogram); pulses: (T, 25) SNN pulses.
             image_height: pixels (lengths are divided by it).
             fps: frame rate (the rhythm features are in Hz); frame j of the take is at time j / fps.
+            body: (T, 5) the person's face per frame [found, x, y, width, height] (input px; the perception
+                chain's ``body``), or None: no face known (the body unit is then the hand's size).
         """
         hand = np.atleast_2d(np.asarray(hand_state, dtype=float))
         direction, angles, pulses = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (direction, angles, pulses))
         if not all(np.all(np.isfinite(a)) for a in (hand, direction, angles, pulses)):
             raise InvalidArgument("hand_state", "and the other per-frame inputs must be finite")
         v = self.vector.copy()
+        if body is not None:
+            body = np.asarray(body, dtype=float).reshape(-1, 5)
+            if len(body) != len(hand):
+                raise InvalidArgument("body", f"must have one row per frame ({len(hand)}), not {len(body)}")
+            known = body[:, 0] > 0.5
+            widths = body[known, 3]
+            if not np.all(np.isfinite(widths)) or np.any(widths <= 0):
+                raise InvalidArgument("body", "face widths must be finite and positive where the face is found")
+            v[_SLICES["face_frames"]] += known.sum()
+            v[_SLICES["sum_face"]] += widths.sum() / image_height
         found = hand[:, 0] > 0.5
         first_frame = self["frames"][0]
         xy = hand[found, 1:3] / image_height
@@ -247,6 +274,23 @@ class TakeSums:
         power = self._power()
         return 1.0 if power is None else float(SPECTRUM_HZ[int(np.argmax(power))])
 
+    def face_width(self) -> float:
+        """The person's mean face width over the frames where it is known (image heights), 0 if never."""
+        frames = self["face_frames"][0]
+        return float(self["sum_face"][0] / frames) if frames > 0 else 0.0
+
+    def body_unit(self) -> tuple[float, str]:
+        """(the body unit in image heights, "face" | "hand" | "none"): the face's mean width when a face is
+        known; else the hand's mean size / HAND_PER_FACE (the face width that hand implies); 0 and "none"
+        with neither. The path descriptors count lengths in HAND_PER_FACE of this unit (module doc)."""
+        face = self.face_width()
+        if face > 0:
+            return face, "face"
+        n = self["found"][0]
+        if n > 0 and self["sum_s"][0] > 0:
+            return float(self["sum_s"][0] / n / HAND_PER_FACE), "hand"
+        return 0.0, "none"
+
     def _path_descriptors(self) -> np.ndarray:
         n = self["found"][0]
         if n < 2:
@@ -275,13 +319,18 @@ class TakeSums:
         if mean_s <= tiny:
             return np.array([0.0, rotation, 0.0, 0.0, 0.0])
         step = self["sum_step"][0] / pairs * fps / cycle_hz if pairs else 0.0
-        # Anisotropy in hand sizes, not the scale-free log(std x / std y) of earlier versions: that ratio of
+        # The length unit: a nominal hand size, HAND_PER_FACE face widths when the face is known, else the
+        # tracked hand's own mean size (exactly the earlier versions' unit: a take without a face keeps its
+        # features bit for bit).
+        face = self.face_width()
+        unit = HAND_PER_FACE * face if face > 0 else mean_s
+        # Anisotropy in body units, not the scale-free log(std x / std y) of earlier versions: that ratio of
         # two tiny spreads is noise for a hand that hardly moves across the image (closer/away: its
         # standard deviation over the default dataset's training takes was 0.85, fanning's 0.26), and it
         # put closer/away takes filmed from above beside fanning.
-        anisotropy = (np.sqrt(var_x) - np.sqrt(var_y)) / mean_s
-        return np.array([anisotropy, rotation, np.sqrt(var_s) / mean_s, np.sqrt(var_x + var_y) / mean_s,
-                         step / mean_s])
+        anisotropy = (np.sqrt(var_x) - np.sqrt(var_y)) / unit
+        return np.array([anisotropy, rotation, np.sqrt(var_s) / mean_s, np.sqrt(var_x + var_y) / unit,
+                         step / unit])
 
 
 def _distribution(sums: np.ndarray) -> np.ndarray:
@@ -290,23 +339,27 @@ def _distribution(sums: np.ndarray) -> np.ndarray:
 
 
 def take_features(preset: Preset | str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
-                  pulses: np.ndarray, image_height: int, fps: float) -> np.ndarray:
-    """The SOM input of a whole take at once (same as adding its frames one by one to a TakeSums)."""
+                  pulses: np.ndarray, image_height: int, fps: float, body: np.ndarray | None = None) -> np.ndarray:
+    """The SOM input of a whole take at once (same as adding its frames one by one to a TakeSums);
+    ``body``: the face per frame (T x 5, TakeSums.add), None for none."""
     return TakeSums.empty().add(hand_state, direction, angle_distribution(histogram), pulses,
-                                image_height, fps).features(preset)
+                                image_height, fps, body).features(preset)
 
 
 def running_take_features(preset: Preset | str, hand_state: np.ndarray, direction: np.ndarray, histogram: np.ndarray,
-                          pulses: np.ndarray, image_height: int, fps: float) -> np.ndarray:
+                          pulses: np.ndarray, image_height: int, fps: float,
+                          body: np.ndarray | None = None) -> np.ndarray:
     """(T, TAKE_FEATURES[preset]) the SOM input after frames 0..k, for every frame k: what a classifier
     watching the take (gest_drake.systems.recognition.GestureClassifier) knows once it has seen frame k.
     Row T - 1 equals :func:`take_features` of the whole take."""
     hand_state = np.atleast_2d(np.asarray(hand_state, dtype=float))
     angles = angle_distribution(histogram)
+    if body is not None:
+        body = np.asarray(body, dtype=float).reshape(-1, 5)
     sums, rows = TakeSums.empty(), []
     for k in range(len(hand_state)):  # a running sum: each frame adds to the previous frames' sums
         sums = sums.add(hand_state[k:k + 1], direction[k:k + 1], angles[k:k + 1], pulses[k:k + 1],
-                        image_height, fps)
+                        image_height, fps, None if body is None else body[k:k + 1])
         rows.append(sums.features(preset))
     return np.array(rows).reshape(len(hand_state), TAKE_FEATURES[check_preset(preset).name])
 

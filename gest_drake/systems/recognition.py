@@ -88,7 +88,9 @@ class GestureClassifier(LeafSystem):
     at 30 Hz for the default's, the hand interpolated between this frame and the previous one).
 
     Input ports (frame k's perception outputs): ``hand_state`` (4), ``v1_mt`` (3 x 12 x N ndarray),
-    ``histogram`` (36). Discrete state: the SNN's membrane, pulses and refractory trace (25 each) and the
+    ``histogram`` (36), and ``body`` (5, the person's face: the body unit of the take features,
+    gest_drake.core.features; optional: unconnected, no face is known). Discrete state: the SNN's
+    membrane, pulses and refractory trace (25 each) and the
     take's running sums (gest_drake.core.features.TakeSums), updated at t_k + 0.3 / fps. Output ports
     (state only, frames 0..k from t_k + 0.3 / fps):
         pulses (25): the SNN's pulses of frame k (summed over the clock steps frame k takes).
@@ -104,6 +106,7 @@ class GestureClassifier(LeafSystem):
         self._hand = self.DeclareVectorInputPort("hand_state", 4)
         self._v1_mt = _responses_port(self, "v1_mt", neuron_shape)
         self._histogram = self.DeclareVectorInputPort("histogram", 36)
+        self._body = self.DeclareVectorInputPort("body", 5)
         initial = recogniser.snn.initial_state()
         self._snn = self.DeclareDiscreteState(np.concatenate([initial.membrane, initial.pulses, initial.refractory]))
         self._sums = self.DeclareDiscreteState(TAKE_SUMS_SIZE)
@@ -136,7 +139,8 @@ class GestureClassifier(LeafSystem):
                                                       self._size, self._recogniser.snn.weights_)
         sums = sums.add(hand, direction_distribution(self._v1_mt.Eval(context)),
                                             angle_distribution(self._histogram.Eval(context)), pulses,
-                                            self._size[1], self._fps)
+                                            self._size[1], self._fps,
+                                            self._body.Eval(context) if self._body.HasValue(context) else None)
         discrete_state.get_mutable_vector(self._snn).SetFromVector(
             np.concatenate([snn.membrane, snn.pulses, snn.refractory]))
         discrete_state.get_mutable_vector(self._sums).SetFromVector(sums.vector)

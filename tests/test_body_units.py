@@ -1,0 +1,160 @@
+"""Body units of the per-take path descriptors (gest_drake.core.features, issue 14 item 5): lengths in
+HAND_PER_FACE face widths when the perception chain knows the face, else in the tracked hand's own size
+(bit for bit the earlier features: the papers' dataset has no face a cascade finds)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gest_drake.core.features import HAND_PER_FACE, TakeSums, take_features
+from gest_drake.errors import InvalidArgument
+
+FPS, HEIGHT = 30.0, 240
+
+
+def _circle(radius_px, hand_px, seconds=3.0, hz=1.0, centre=(20.0, -10.0)):
+    """A hand circling counterclockwise at ``hz``: (T, 4) hand_state and the other per-frame inputs."""
+    t = np.arange(int(seconds * FPS)) / FPS
+    hand = np.column_stack([np.ones_like(t), centre[0] + radius_px * np.cos(2 * np.pi * hz * t),
+                            centre[1] + radius_px * np.sin(2 * np.pi * hz * t), np.full_like(t, hand_px ** 2)])
+    rng = np.random.default_rng(3)
+    return hand, rng.random((len(t), 12)), rng.random((len(t), 36)), rng.random((len(t), 25))
+
+
+def _descriptors(features):
+    # default preset: pulses 25, directions 12, angles 12, then the five path descriptors
+    return features[49:54]
+
+
+def _face_rows(n, width):
+    return np.column_stack([np.ones(n), np.full(n, -5.0), np.full(n, 60.0), np.full(n, width), np.full(n, width)])
+
+
+def test_without_a_face_the_features_are_the_hand_units_bit_for_bit():
+    hand, direction, histogram, pulses = _circle(30.0, 14.0)
+    plain = take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS)
+    no_face = take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS, body=np.zeros((len(hand), 5)))
+    np.testing.assert_array_equal(plain, no_face)
+    # Hand-derived: a circle of radius R has sqrt(var x + var y) = R; in hand sizes R / s.
+    np.testing.assert_allclose(_descriptors(plain)[3], 30.0 / 14.0, rtol=1e-3)
+    sums = TakeSums.empty().add(hand, direction, histogram[:, :12], pulses, HEIGHT, FPS)
+    unit, source = sums.body_unit()
+    assert source == "hand" and unit * HEIGHT == pytest.approx(14.0 / HAND_PER_FACE)
+
+
+def test_with_a_face_lengths_are_in_hand_per_face_face_widths():
+    hand, direction, histogram, pulses = _circle(30.0, 14.0)
+    face = take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS, body=_face_rows(len(hand), 25.0))
+    d = _descriptors(face)
+    np.testing.assert_allclose(d[3], 30.0 / (HAND_PER_FACE * 25.0), rtol=1e-3)  # extent R / (0.77 F)
+    assert abs(d[0]) < 1e-3  # a circle: no anisotropy
+    # The hand's own size no longer scales the lengths, only the size variation (relative to itself).
+    bigger_hand = hand.copy()
+    bigger_hand[:, 3] *= 4.0
+    other = _descriptors(take_features("default", bigger_hand, direction, histogram, pulses, HEIGHT, FPS,
+                                       body=_face_rows(len(hand), 25.0)))
+    np.testing.assert_allclose(other[[0, 1, 3, 4]], d[[0, 1, 3, 4]], rtol=1e-12, atol=1e-12)
+
+
+def test_the_same_motion_filmed_from_twice_as_far_gives_the_same_descriptors():
+    # Twice as far: every image length halves, the hand's and the face's included.
+    near = _circle(40.0, 16.0)
+    far = _circle(20.0, 8.0, centre=(10.0, -5.0))
+    a = take_features("default", *near, HEIGHT, FPS, body=_face_rows(len(near[0]), 22.0))
+    b = take_features("default", *far, HEIGHT, FPS, body=_face_rows(len(far[0]), 11.0))
+    np.testing.assert_allclose(_descriptors(a), _descriptors(b), rtol=1e-9, atol=1e-12)
+
+
+def test_the_face_counts_where_it_is_known_and_the_running_sums_agree():
+    from gest_drake.core.features import angle_distribution, running_take_features
+
+    hand, direction, histogram, pulses = _circle(30.0, 14.0)
+    body = _face_rows(len(hand), 20.0)
+    body[:30] = 0.0  # the face found from frame 30 on
+    body[60:, 3] = 30.0
+    sums = TakeSums.empty().add(hand, direction, angle_distribution(histogram), pulses, HEIGHT, FPS, body)
+    unit, source = sums.body_unit()
+    assert source == "face" and unit * HEIGHT == pytest.approx(25.0)  # mean of 30 frames at 20, 30 at 30
+    rows = running_take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS, body)
+    np.testing.assert_allclose(rows[-1], take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS,
+                                                       body), rtol=1e-9, atol=1e-12)
+    # Before frame 30 the running features are the hand-unit ones.
+    plain = running_take_features("default", hand[:29], direction[:29], histogram[:29], pulses[:29], HEIGHT, FPS)
+    np.testing.assert_array_equal(rows[28], plain[-1])
+
+
+def test_bad_body_rows_are_refused():
+    hand, direction, histogram, pulses = _circle(30.0, 14.0)
+    with pytest.raises(InvalidArgument, match="body"):
+        take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS, body=_face_rows(5, 20.0))
+    bad = _face_rows(len(hand), 20.0)
+    bad[3, 3] = 0.0
+    with pytest.raises(InvalidArgument, match="body"):
+        take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS, body=bad)
+
+
+def test_the_classifier_system_reads_the_body_port_like_the_offline_features(small_model):
+    from pydrake.common.value import AbstractValue
+    from pydrake.systems.analysis import Simulator
+
+    from gest_drake.core.features import direction_distribution
+    from gest_drake.systems.recognition import GestureClassifier
+
+    shape = (3, 12, 7)
+    fps, frames = 30.0, 12
+    recogniser = small_model.recogniser
+    system = GestureClassifier(recogniser, (160, 120), shape, fps)
+    context = system.CreateDefaultContext()
+    rng = np.random.default_rng(8)
+    t = np.arange(frames) / fps
+    hand = np.column_stack([np.ones(frames), 30 * np.cos(2 * np.pi * t), 20 * np.sin(2 * np.pi * t),
+                            np.full(frames, 120.0)])
+    body = _face_rows(frames, 15.0)
+    v1_mt, histogram = rng.random((frames,) + shape), rng.random((frames, 36))
+    simulator = Simulator(system, context)
+    for k in range(frames):
+        system.GetInputPort("hand_state").FixValue(context, hand[k])
+        system.GetInputPort("v1_mt").FixValue(context, AbstractValue.Make(v1_mt[k]))
+        system.GetInputPort("histogram").FixValue(context, histogram[k])
+        system.GetInputPort("body").FixValue(context, body[k])
+        simulator.AdvanceTo((k + 0.5) / fps)
+    pulses = recogniser.snn.run(hand[:, 1:3], hand[:, 0] > 0.5, (160, 120), fps=fps)
+    expected = take_features("default", hand, direction_distribution(v1_mt), histogram, pulses, 120, fps, body)
+    unexpected = take_features("default", hand, direction_distribution(v1_mt), histogram, pulses, 120, fps)
+    got = system.GetOutputPort("take_features").Eval(context)
+    np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-12)
+    assert not np.allclose(got, unexpected)
+
+
+@pytest.mark.parametrize("clip", ["2m_Clear/clip_3.avi", "3m_Clear/clip_1.avi"])
+def test_the_unit_of_a_real_clip_is_its_face_width(clip):
+    import cv2
+
+    from conftest import real_data_missing, real_data_root
+    from gest_drake.core.face import FaceDetector
+    from gest_drake.core.features import angle_distribution
+    from gest_drake.model import observation_hand_state
+    from gest_drake.observe import observe_video
+    from gest_drake.realclips import load_face_boxes
+
+    path = real_data_root() / "dynamic-gestures" / clip
+    if not path.is_file():
+        pytest.skip(real_data_missing("dynamic-gestures"))
+    observation = observe_video(path)
+    height = int(observation["image_size"][1])
+    body = np.asarray(observation["body"])
+    sums = TakeSums.empty().add(observation_hand_state(observation), observation["direction"],
+                                angle_distribution(observation["histogram"]), np.zeros((len(body), 25)), height,
+                                float(observation["fps"]), body)
+    unit, source = sums.body_unit()
+    known = body[:, 0] > 0.5
+    assert source == "face" and known.mean() > 0.9
+    assert unit * height == pytest.approx(body[known, 3].mean())
+    # The cascade's own box on the first frame (independent of the tracker's bookkeeping), and the face box
+    # annotated by eye (it takes in the hair and the ears: the cascade's box is 0.6-0.9 of it on these clips).
+    ok, frame = cv2.VideoCapture(str(path)).read()
+    box = FaceDetector().detect(cv2.cvtColor(frame, cv2.COLOR_BGR2RGB))
+    assert unit * height == pytest.approx(box.width, rel=0.1)
+    x_min, x_max, _, _ = load_face_boxes()[clip]
+    assert 0.6 <= unit * height / (x_max - x_min) <= 0.95
