@@ -34,6 +34,17 @@ def _best_of(function, repeats: int) -> float:
     return best
 
 
+def _best_cpu_of(function, repeats: int) -> float:
+    """Best process CPU time (time.process_time: every thread of this process, user + system) of a few runs:
+    on a machine shared with other work, CPU time is what this process itself used, unlike wall time."""
+    best = np.inf
+    for _ in range(repeats):
+        start = time.process_time()
+        function()
+        best = min(best, time.process_time() - start)
+    return best
+
+
 def bench_render(sizes=((160, 120), (320, 240)), frames: int = 60) -> list[BenchRow]:
     """Milliseconds per frame of the demonstrator diagram: the camera image with sensor noise, the label
     image and the hand-only label image, as ``render_take`` evaluates them."""
@@ -267,7 +278,8 @@ def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REA
                           data_dir: os.PathLike | str | None = None) -> list[BenchRow]:
     """Milliseconds per frame of the whole perception diagram (Drake simulator included) and of OpenCV's
     DIS (medium preset; OpenCV's default threads and one thread) on the same frames, in the same run, and
-    the ratio of the diagram's time to DIS's: one real clip of the shared real clips
+    the ratio of the diagram's time to DIS's, and both on one core by CPU time (time.process_time, OpenCV on one
+    thread: the issue's "<= 3.3 ms per frame on one core"): one real clip of the shared real clips
     (gest_drake.realclips.real_data_dir, ``dynamic-gestures/<clip>``, 100 frames at 20 fps) upscaled to each
     size (:func:`upscaled_clip`). Without the clips each size's row says so (value NaN)."""
     import cv2
@@ -298,6 +310,13 @@ def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REA
         dis_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count)
         with one_thread():
             dis_one_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count)
+            # one core: the diagram (its cores run OpenCV on one thread) and DIS on one thread, by the CPU time
+            # this process used, alternating so that both see the same load
+            diagram_cpu = dis_cpu = np.inf
+            for _ in range(3):
+                diagram_cpu = min(diagram_cpu, 1000 * _best_cpu_of(lambda: run_perception(built), 1) / count)
+                dis_cpu = min(dis_cpu, 1000 * _best_cpu_of(
+                    lambda: [dis.calc(grey[k - 1], grey[k], None) for k in range(count)], 1) / count)
         top, bottom, left, right = view.box
         rows += [BenchRow("perception", f"working view of {size}: picture {right - left}x{bottom - top} at "
                           f"{view.size[0]}x{view.size[1]} (face {view.face_height:.0f} px), scale",
@@ -306,7 +325,12 @@ def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REA
                  BenchRow("perception", f"OpenCV DIS flow (medium) {size}", dis_ms, "ms/frame"),
                  BenchRow("perception", f"OpenCV DIS flow (medium), one thread {size}", dis_one_ms, "ms/frame"),
                  BenchRow("perception", f"diagram / DIS (medium) {size}", diagram_ms / dis_ms, "x"),
-                 BenchRow("perception", f"diagram / DIS (medium, one thread) {size}", diagram_ms / dis_one_ms, "x")]
+                 BenchRow("perception", f"diagram / DIS (medium, one thread) {size}", diagram_ms / dis_one_ms, "x"),
+                 BenchRow("perception", f"{width}x{height} perception, one thread, CPU ms/frame", diagram_cpu, "ms/frame"),
+                 BenchRow("perception", f"OpenCV DIS flow (medium), one thread, CPU ms/frame {size}", dis_cpu, "ms/frame"),
+                 BenchRow("perception", f"perception / DIS (medium), one thread, CPU {size}", diagram_cpu / dis_cpu, "x"),
+                 BenchRow("perception", f"{width}x{height} perception, one thread: real time at 30 fps",
+                          (1000 / 30) / diagram_cpu, "x")]
         del frames, grey, built
     rows.append(BenchRow("perception", "load average (1 min) at the end of the real-clip rows", os.getloadavg()[0], ""))
     return rows
