@@ -199,26 +199,26 @@ def test_offline_track_over_all_frames_beats_the_causal_one(offline_figures):
 
 
 def _offline_with(hand: str):
-    from gest_drake.core.backtrack import BacktrackConfig, offline_track
-    from gest_drake.core.view import choose_view
-
-    def segment(frames):
-        track = offline_track(frames, seed=0, view=choose_view(frames[0], frames.shape[2], frames.shape[1]),
-                              backtrack=BacktrackConfig(hand=hand))
-        return [realclips._TrackedFrame(bool(f), c) for f, c in zip(track.found, track.centroid)]
-    return segment
+    return lambda frames: realclips.offline_segmenter(frames, hand)
 
 
-def test_offline_track_with_the_performing_hand_named(offline_figures):
+@pytest.fixture(scope="module")
+def left_named_figures(offline_figures):
+    return realclips.measure_tracker(_offline_with("left"))
+
+
+@pytest.mark.parametrize("condition", realclips.CONDITIONS)
+def test_offline_track_with_the_performing_hand_named(offline_figures, left_named_figures, condition):
     """The person gestures with the left hand in every clip (tests/data/README.md), and in the no-gesture
     clips (a shrug: both hands move) that hand is annotated. Named (``hand="left"``), the offline track meets
-    the target over all 400 annotated frames of the 20 clips: within one hand width on at least 90%
-    (measured 91.8%; the tracker's own choice: 86.5%), median <= 0.5, found on all, never on the face."""
-    from gest_drake.realclips import measure_tracker
-
-    total = measure_tracker(_offline_with("left"))["all clips"]["all"]["all frames"]
-    assert total.found == 1.0 and total.on_face == 0, total
-    assert total.median_error <= 0.5 and total.within_one >= 0.9, total
+    issue 14's target per condition over ALL visible annotated frames of all 5 clips: median <= 0.5, >= 90%
+    within one hand width (measured 96 / 91 / 96 / 90% in 2m_Clear, 2m_Cluttered, 3m_Clear, 3m_Cluttered; the
+    tracker's own choice of hand 89 / 86 / 96 / 75%, the causal tracker 76 / 80 / 86 / 67%), found on all,
+    never on the face."""
+    figures = left_named_figures["all clips"][condition]["all frames"]
+    assert figures.found == 1.0 and figures.on_face == 0, figures
+    assert figures.median_error <= 0.5 and figures.within_one >= 0.9, figures
+    total = left_named_figures["all clips"]["all"]["all frames"]
     assert total.within_one > offline_figures["all clips"]["all"]["all frames"].within_one
 
 
@@ -240,3 +240,48 @@ def test_offline_track_follows_the_hand_named():
         xs = np.array([o.centroid[0] for o in observations if o.found])
         assert len(xs) >= 90
         assert np.all(side * (xs - 0.5 * (x0 + x1)) > 0), (hand, xs)
+
+
+def test_observe_records_the_offline_track_beside_the_causal_one(still_framed_takes):
+    """``observe(..., offline=True)`` adds the offline track (the same as offline_track's on the same frames)
+    and says the rest is causal; the causal arrays are those of a plain observe."""
+    from gest_drake.core.backtrack import offline_track
+    from gest_drake.observe import observe, with_offline_hand
+    from gest_drake.sources import FrameArray
+
+    frames = still_framed_takes[3][0]
+    plain = observe(FrameArray(frames, 30.0))
+    both = observe(FrameArray(frames, 30.0), offline=True)
+    assert "hand_track" not in plain and both["hand_track"] == "causal"
+    for key in ("found", "centroid", "area", "theta", "histogram"):
+        assert np.array_equal(plain[key], both[key]), key
+    track = offline_track(frames, seed=0)
+    assert np.array_equal(both["offline_hand"], track.hand_state())
+    assert np.array_equal(both["offline_source"], track.source)
+    swapped = with_offline_hand(both)
+    assert swapped["hand_track"] == "offline" and swapped["found"].all() and not plain["found"][:20].any()
+    assert np.array_equal(swapped["theta"], plain["theta"])
+    with pytest.raises(GestDrakeError, match="no offline hand track"):
+        with_offline_hand(plain)
+
+
+def test_cli_hand_needs_offline(tmp_path, capsys):
+    from gest_drake.cli import main
+    from gest_drake.video import write_video
+
+    video = tmp_path / "v.avi"
+    frames = np.zeros((4, 48, 64, 3), np.uint8)
+    write_video(video, frames, 30.0)
+    assert main(["observe", str(video), "--hand", "left"]) == 2
+    assert "--hand needs --offline" in capsys.readouterr().err
+
+
+def test_segments_by_hand():
+    from gest_drake.core.backtrack import _segments
+
+    found = np.array([False, True, True, True, False, True, True, True])
+    pixels = np.array([[0, 0], [0, 0], [3, 4], [3, 4], [0, 0], [0, 0], [20, 0], [21, 0]], float)
+    # steps 5 and 0 continue the run at gate 5; the jump of 20 px starts a new one
+    assert _segments(found, pixels, 5.0) == [(1, 4), (5, 6), (6, 8)]
+    assert _segments(found, pixels, 4.9) == [(1, 2), (2, 4), (5, 6), (6, 8)]
+    assert _segments(np.zeros(3, bool), np.zeros((3, 2)), 1.0) == []
