@@ -47,7 +47,7 @@ def test_with_a_face_lengths_are_in_hand_per_face_face_widths():
     hand, direction, histogram, pulses = _circle(30.0, 14.0)
     face = take_features("default", hand, direction, histogram, pulses, HEIGHT, FPS, body=_face_rows(len(hand), 25.0))
     d = _descriptors(face)
-    np.testing.assert_allclose(d[3], 30.0 / (HAND_PER_FACE * 25.0), rtol=1e-3)  # extent R / (0.77 F)
+    np.testing.assert_allclose(d[3], 30.0 / (HAND_PER_FACE * 25.0), rtol=1e-3)  # extent R / (HAND_PER_FACE F)
     assert abs(d[0]) < 1e-3  # a circle: no anisotropy
     # The hand's own size no longer scales the lengths, only the size variation (relative to itself).
     bigger_hand = hand.copy()
@@ -158,3 +158,58 @@ def test_the_unit_of_a_real_clip_is_its_face_width(clip):
     assert unit * height == pytest.approx(box.width, rel=0.1)
     x_min, x_max, _, _ = load_face_boxes()[clip]
     assert 0.6 <= unit * height / (x_max - x_min) <= 0.95
+
+
+def _rendered_at(spec, distance):
+    """Take ``spec`` filmed from ``distance`` (the camera aimed at the chest, level): (the true hand path as
+    hand_state rows, the perception chain's body rows, the face's projected width in px (scene truth),
+    image height, fps)."""
+    from dataclasses import replace
+
+    from gest_drake.demonstrator.scene import build_demonstrator_diagram, render_take
+    from gest_drake.observe import observe_frames
+
+    b = spec.body_scale
+    spec = replace(spec, camera_distance=distance, look_at=(-0.3 * b, 0.0, 1.35 * b), camera_pitch=0.0, camera_yaw=0.0)
+    rendered = render_take(spec)
+    observation = observe_frames(rendered.frames, spec.fps)
+    truth = rendered.truth
+    hand = np.column_stack([truth["hand_area_px"] > 0, truth["hand_px"], truth["hand_area_px"]]).astype(float)
+    built = build_demonstrator_diagram(spec)
+    face = built.X_WC.inverse().multiply(
+        built.plant.GetFrameByName("face_center").CalcPoseInWorld(built.plant.CreateDefaultContext()).translation())
+    return hand, np.asarray(observation["body"]), 0.15 * b * built.K[0, 0] / face[2], spec.height, spec.fps
+
+
+@pytest.mark.parametrize("k", [1, 2])  # a fanning and a rotating realistic take
+def test_a_realistic_take_filmed_from_two_distances_gives_the_same_body_unit_descriptors(k):
+    # The true hand path of the same take at 1.6 and 2.3 m (image lengths x 0.70) with the face the perception
+    # chain finds. Tolerance, derived: the cascade's box comes in scale steps of 1.1, so each video's face
+    # width is within +-5% of the face's (their ratio +-10%); the hand works up to 0.3 m in front of the
+    # face, so the hand's image scale relative to the face's is d / (d - 0.3): 1.23 at 1.6 m, 1.15 at 2.3 m
+    # (-7%). Together: the far/near ratio of a length in face units lies in 0.84 ... 1.10; in image heights
+    # it would be ~0.70.
+    from gest_drake.demonstrator.take import sample_take, take_seed
+
+    gesture = 1 + k % 4
+    spec = sample_take("d", gesture, "train", take_seed(51, gesture, k), width=320, height=240, realism=True)
+    results = {}
+    for distance in (1.6, 2.3):
+        hand, body, face_px, height, fps = _rendered_at(spec, distance)
+        assert (body[:, 0] > 0.5).mean() > 0.9, "the face is found"
+        zeros = np.zeros((len(hand), 12))
+        sums = TakeSums.empty().add(hand, zeros, zeros, np.zeros((len(hand), 25)), height, fps, body)
+        pixels = TakeSums.empty().add(hand, zeros, zeros, np.zeros((len(hand), 25)), height, fps,
+                                      np.column_stack([np.ones(len(hand)), np.zeros((len(hand), 2)),
+                                                       np.full((len(hand), 2), 30.0)]))  # a fixed 30 px "face"
+        unit, source = sums.body_unit()
+        assert source == "face"
+        results[distance] = (sums._path_descriptors(), pixels._path_descriptors(), unit * height, face_px)  # noqa: SLF001
+    (near, near_px, near_unit, near_face), (far, far_px, far_unit, far_face) = results[1.6], results[2.3]
+    # The unit follows the face's projected size (scene truth) within the cascade's scale step.
+    assert far_unit / near_unit == pytest.approx(far_face / near_face, rel=0.10)
+    for index in (3, 4):  # extent, speed per cycle: lengths
+        assert 0.84 <= far[index] / near[index] <= 1.10, (index, far[index], near[index])
+        assert far_px[index] / near_px[index] < 0.8  # in image units they shrink with the distance
+    assert abs(far[0] - near[0]) <= 0.16 * near[3]  # anisotropy (a difference of lengths), same tolerance
+    np.testing.assert_allclose(far[[1, 2]], near[[1, 2]], rtol=0.25, atol=0.02)  # scale-free: rotation, size variation
