@@ -127,27 +127,28 @@ MOTIONS: dict[str, Motion] = {
 # motion is always one variant (under its own key). Poses solved on the demonstrator's forward kinematics
 # (nominal body), sizes at amplitude 1: arm_front moves the hand 0.51 m up and down, arm_side 0.34 m
 # (width a sixth of the height or less), arm_circle draws a 0.33 m circle, arm_side_circle 0.33 m.
-# The real clips' person (face box ~0.16 m): "vertical" 0.45-0.6 m tall, circles 0.25-0.4 m across.
+# The real clips' person: "vertical" 0.45-0.6 m tall, circles 0.25-0.45 m across (their face box, 0.16-0.17
+# m: the demonstrator's is 0.17 m); the ranges are centred on those sizes, and reach below and above.
 WEBCAM_VARIANTS: dict[str, dict[str, Motion]] = {
     "forearm_swing": {"forearm_swing": MOTIONS["forearm_swing"]},
     "hand_fan": {
         "hand_fan": MOTIONS["hand_fan"],
         "arm_front": periodic_motion(pose=[0.90, 0.30, 0.0, 1.00, 0.0, 0.0],
-                                     amplitude=[0.30, 0.0, 0.0, 0.30, 0.0, 0.25], webcam_amplitude_range=(0.6, 1.2)),
+                                     amplitude=[0.30, 0.0, 0.0, 0.30, 0.0, 0.25], webcam_amplitude_range=(0.8, 1.4)),
         "arm_side": periodic_motion(pose=[0.0, 1.00, -1.50, 1.45, 0.0, 0.0],
-                                    amplitude=[0.0, 0.45, 0.0, -0.22, 0.0, 0.15], webcam_amplitude_range=(0.8, 1.6)),
+                                    amplitude=[0.0, 0.45, 0.0, -0.22, 0.0, 0.15], webcam_amplitude_range=(0.9, 1.9)),
     },
     "arm_circle": {
         "arm_circle": periodic_motion(pose=[0.90, 0.35, 0.0, 0.50, 0.0, 0.0],
                                       amplitude=[0.28, 0.28, 0.0, 0.0, 0.0, 0.0],
                                       phase=[0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0],
-                                      webcam_amplitude_range=(0.6, 1.4)),
+                                      webcam_amplitude_range=(0.8, 1.6)),
         # Abduction and elbow from the inverse of their 2 x 2 Jacobian in the frontal plane at the pose, so the
         # hand draws a round circle (axis ratio 0.97-0.99), counterclockwise on screen, 0.33 m across.
         "arm_side_circle": periodic_motion(pose=[0.0, 1.10, -1.50, 1.60, 0.0, 0.0],
                                            amplitude=[0.0, 0.532, 0.0, 0.696, 0.0, 0.0],
                                            phase=[0.0, 0.0, 0.0, 2.409, 0.0, 0.0],
-                                           webcam_amplitude_range=(0.6, 1.3)),
+                                           webcam_amplitude_range=(0.8, 1.5)),
     },
     "reach_along_ray": {"reach_along_ray": MOTIONS["reach_along_ray"]},
 }

@@ -90,7 +90,7 @@ def sample_webcam_negative(kind: str, rng: np.random.Generator, motion: MotionPa
     if kind in ("circle_cw", "sweep"):
         frequency = log_uniform(rng, *WEBCAM_FREQUENCY_HZ)
         variant = ("arm_circle", "arm_side_circle")[int(rng.integers(2))] if kind == "circle_cw" else "sweep"
-        amplitude = float(rng.uniform(*((0.6, 1.4) if variant == "arm_circle" else (0.6, 1.3))))
+        amplitude = float(rng.uniform(*((0.8, 1.6) if variant == "arm_circle" else (0.8, 1.5))))
         style = dict(variant=variant, **sample_lead_in(rng))
         return replace(motion, frequency_hz=frequency, amplitude=amplitude, cycles=webcam_cycles(frequency, rng),
                        random_terms=terms, style=style)
