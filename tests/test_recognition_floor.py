@@ -8,6 +8,8 @@ README's recognition figures come from larger datasets and the real commands.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -60,3 +62,64 @@ def test_real_clips_are_recognised_with_one_other_conditions_clips_in_training(s
     assert counts["recognised"]["n"] == 2 and counts["unidentified"]["n"] == 3
     assert counts["recognised"]["k"] >= 1, f"recognised none of the labelled 3m_Cluttered clips: {predicted}"
     assert counts["unidentified"]["k"] >= 3, f"a none-clip taken for a gesture: {predicted}"
+
+
+REALISTIC_TRAIN = Path(__file__).parent / "data" / "realistic_train_observations.npz"
+# What the default model of the stored realistic training takes (tests/data/README.md says how the file was
+# made) does on the 20 shared clips, measured with this version (SOM seed 0; the same figures as `gest-drake
+# evaluate --real` on that dataset, README "Recognition of the shared real clips"): synthetic-only it
+# recognises 0 of the 8 labelled clips and leaves 8 of the 12 none-clips unidentified (the issue asks >= 7
+# and >= 10: not met; over SOM seeds 0-9 it recognises 0-6, 4.0 on average), so only the none-clips have a
+# floor there; leave-one-condition-out (trained also with the other three conditions' clips) it
+# recognises 6 of 8 and leaves 12 of 12 unidentified.
+SYNTHETIC_FLOOR = dict(recognised=0, unidentified=8)
+LOCO_FLOOR = dict(recognised=6, unidentified=12)
+
+
+def _stored_realistic_takes():
+    """The observations, joint angles and labels of the realistic dataset's training takes stored in
+    tests/data (tests/data/make_realistic_observations.py): no rendering in the test."""
+    from gest_drake.store import load_npz
+
+    data = load_npz(REALISTIC_TRAIN)
+    offsets = data["offsets"]
+    observations, joint_angles = [], []
+    for k in range(len(data["labels"])):
+        a, b = int(offsets[k]), int(offsets[k + 1])
+        observation = {key: data[key][a:b].astype(float) for key in
+                       ("centroid", "area", "theta", "histogram", "direction", "body")}
+        observation.update(found=data["found"][a:b], fps=float(data["fps"][k]), image_size=data["image_size"][k])
+        observations.append(observation)
+        joint_angles.append(data["joint_angles"][a:b].astype(float))
+    return observations, joint_angles, data["labels"].astype(int).tolist()
+
+
+def test_realistic_model_on_the_real_clips_synthetic_only_and_leave_one_condition_out():
+    """Issue 14's headline, at the measured figures (SYNTHETIC_FLOOR, LOCO_FLOOR): a default model trained on
+    the realistic demonstrator alone (no real clip), and again with the other conditions' clips, on the 20
+    shared clips. An always-unidentified classifier fails the leave-one-condition-out floor (6 of 8)."""
+    clips_dir = real_data_root() / "dynamic-gestures"
+    if not (clips_dir / "labels.csv").is_file():
+        pytest.skip(real_data_missing("dynamic-gestures"))
+    from gest_drake.labelled_clips import count_verdicts, leave_one_condition_out, read_labels
+    from gest_drake.model import GestureModel
+    from gest_drake.observe import observe_videos
+
+    observations, joint_angles, labels = _stored_realistic_takes()
+    model = GestureModel.fit(observations, joint_angles, labels, preset="default", seed=0)
+    clips = read_labels(clips_dir / "labels.csv")
+    real = observe_videos([c.file for c in clips], progress=False)
+    clip_labels = [int(c.gesture or 0) for c in clips]
+    predicted = [model.classify(o).gesture for o in real]
+    counts = count_verdicts(clip_labels, predicted)
+    assert (counts["recognised"]["n"], counts["unidentified"]["n"]) == (8, 12)
+    assert counts["recognised"]["k"] >= SYNTHETIC_FLOOR["recognised"], f"synthetic-only: {predicted}"
+    assert counts["unidentified"]["k"] >= SYNTHETIC_FLOOR["unidentified"], f"synthetic-only: {predicted}"
+    held_out = [0] * len(clips)
+    for _, test, train in leave_one_condition_out(clips):
+        loco = model.with_clips(observations, labels, [real[k] for k in train], [clip_labels[k] for k in train])
+        for k in test:
+            held_out[k] = loco.classify(real[k]).gesture
+    counts = count_verdicts(clip_labels, held_out)
+    assert counts["recognised"]["k"] >= LOCO_FLOOR["recognised"], f"leave-one-condition-out: {held_out}"
+    assert counts["unidentified"]["k"] >= LOCO_FLOOR["unidentified"], f"leave-one-condition-out: {held_out}"
