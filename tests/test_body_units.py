@@ -193,6 +193,10 @@ def test_a_realistic_take_filmed_from_two_distances_gives_the_same_body_unit_des
 
     gesture = 1 + k % 4
     spec = sample_take("d", gesture, "train", take_seed(51, gesture, k), width=320, height=240, realism=True)
+    # the performance alone (realgest): without the lead-in from the hanging arm, which leaves the near shot
+    from dataclasses import replace
+
+    spec = replace(spec, motion=replace(spec.motion, style={"variant": spec.motion.style["variant"]}))
     results = {}
     for distance in (1.6, 2.3):
         hand, body, face_px, height, fps = _rendered_at(spec, distance)
