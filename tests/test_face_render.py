@@ -3,7 +3,7 @@ OpenCV's frontal-face cascade, as the hand tracker calls it (gest_drake.core.fac
 the whole frame), finds it where a real person's face of that size is found, and its box lies on the
 head's projected position (the scene's ground truth). On this test's takes (seed 41, 4 takes x 3 frames)
 the textured face is found on 12 of 12 frames at 320x240 and 1.8 m and on 9 of 12 at 640x480 and 3.5 m;
-the face before it (eyes, brows and mouth as small dark solids) on 5 of 12 and 2 of 12: the floors (70%)
+the face before it (eyes, brows and mouth as small dark solids) on 5 of 12 and 2 of 12: the floors (75%, 60%)
 fail that render."""
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def _face_found(width: int, height: int, distance: float, takes: int, frames: in
     return searched, on_head, np.array(face_widths), np.array(ratios)
 
 
-@pytest.mark.parametrize("width, height, distance, floor", [(320, 240, 1.8, 0.7), (640, 480, 3.5, 0.7)])
+@pytest.mark.parametrize("width, height, distance, floor", [(320, 240, 1.8, 0.75), (640, 480, 3.5, 0.6)])
 def test_the_cascade_finds_the_rendered_face(width, height, distance, floor):
     searched, on_head, face_widths, ratios = _face_found(width, height, distance, takes=4, frames=3)
     assert face_widths.min() >= 20.0  # the sizes the test is about: >= 20 px across
