@@ -328,7 +328,25 @@ def speed_gradient(u: np.ndarray, v: np.ndarray, mask: np.ndarray) -> tuple[np.n
     Returns:
         (gx, gy, valid), each (H, W).
     """
-    s = np.hypot(np.where(mask, u, 0.0), np.where(mask, v, 0.0))
+    return _speed_gradient(np.where(mask, u, 0.0), np.where(mask, v, 0.0), mask, zero_outside=True)
+
+
+def _speed_gradient(u: np.ndarray, v: np.ndarray, mask: np.ndarray,
+                    zero_outside: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`speed_gradient` of a flow already zero outside ``mask``. With ``zero_outside`` False the
+    gradient is left as computed where ``valid`` is False (the neurons read it only where valid): two
+    full-box ``np.where`` passes fewer."""
+    s = np.hypot(u, v)
+    if not zero_outside:
+        valid = np.zeros(mask.shape, dtype=bool)
+        valid[1:-1, 1:-1] = mask[1:-1, 1:-1] & mask[1:-1, 2:] & mask[1:-1, :-2] & mask[2:, 1:-1] & mask[:-2, 1:-1]
+        gx = np.zeros_like(s)
+        gy = np.zeros_like(s)
+        np.subtract(s[1:-1, 2:], s[1:-1, :-2], out=gx[1:-1, 1:-1])
+        gx *= 0.5
+        np.subtract(s[:-2, 1:-1], s[2:, 1:-1], out=gy[1:-1, 1:-1])
+        gy *= 0.5
+        return gx, gy, valid
     gx = np.zeros_like(s)
     gy = np.zeros_like(s)
     valid = np.zeros(mask.shape, dtype=bool)
@@ -380,7 +398,7 @@ def neuron_responses(
     vv = np.where(box_mask, v[crop], 0.0)
     if not (np.isfinite(uu).all() and np.isfinite(vv).all()):
         raise InvalidArgument("u", "and v must be finite on the mask pixels")
-    gx, gy, valid = speed_gradient(uu, vv, box_mask)
+    gx, gy, valid = _speed_gradient(uu, vv, box_mask, zero_outside=False)
     counts = np.bincount(rf, minlength=n).astype(float)
     sum_u = np.bincount(rf, weights=uu.ravel()[local], minlength=n)
     sum_v = np.bincount(rf, weights=vv.ravel()[local], minlength=n)
