@@ -25,23 +25,15 @@ class BenchRow:
         return dict(suite=self.suite, what=self.what, value=self.value, unit=self.unit)
 
 
-def _best_of(function, repeats: int) -> float:
+def _best_of(function, repeats: int, clock=time.perf_counter) -> float:
+    """Least time ``clock`` measures over ``repeats`` runs of ``function``: wall time by default;
+    ``time.process_time`` gives the process's CPU time (every thread of this process, user + system), which
+    on a machine shared with other work is what this process itself used, unlike wall time."""
     best = np.inf
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         function()
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
-def _best_cpu_of(function, repeats: int) -> float:
-    """Best process CPU time (time.process_time: every thread of this process, user + system) of a few runs:
-    on a machine shared with other work, CPU time is what this process itself used, unlike wall time."""
-    best = np.inf
-    for _ in range(repeats):
-        start = time.process_time()
-        function()
-        best = min(best, time.process_time() - start)
+        best = min(best, clock() - start)
     return best
 
 
@@ -314,9 +306,9 @@ def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REA
             # this process used, alternating so that both see the same load
             diagram_cpu = dis_cpu = np.inf
             for _ in range(3):
-                diagram_cpu = min(diagram_cpu, 1000 * _best_cpu_of(lambda: run_perception(built), 1) / count)
-                dis_cpu = min(dis_cpu, 1000 * _best_cpu_of(
-                    lambda: [dis.calc(grey[k - 1], grey[k], None) for k in range(count)], 1) / count)
+                diagram_cpu = min(diagram_cpu, 1000 * _best_of(lambda: run_perception(built), 1, time.process_time) / count)
+                dis_cpu = min(dis_cpu, 1000 * _best_of(
+                    lambda: [dis.calc(grey[k - 1], grey[k], None) for k in range(count)], 1, time.process_time) / count)
         top, bottom, left, right = view.box
         rows += [BenchRow("perception", f"working view of {size}: picture {right - left}x{bottom - top} at "
                           f"{view.size[0]}x{view.size[1]} (face {view.face_height:.0f} px), scale",

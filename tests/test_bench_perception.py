@@ -32,3 +32,17 @@ def test_without_the_clips_each_size_says_skipped(tmp_path):
 
     rows = bench_perception_real(sizes=((640, 480), (1280, 720)), data_dir=tmp_path)
     assert len(rows) == 2 and all("skipped" in row.what and np.isnan(row.value) for row in rows)
+
+
+def test_best_of_takes_the_least_time_of_the_clock_it_is_given():
+    from gest_drake.bench import _best_of
+
+    # a scripted clock: the runs take 5, 2 and 7 units; each run calls the function once
+    ticks = iter([0.0, 5.0, 10.0, 12.0, 20.0, 27.0])
+    calls = []
+    assert _best_of(lambda: calls.append(1), 3, clock=lambda: next(ticks)) == 2.0
+    assert len(calls) == 3
+    # the default clock is the wall clock
+    import time
+
+    assert _best_of.__defaults__ == (time.perf_counter,)

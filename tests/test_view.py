@@ -120,6 +120,30 @@ def test_theta_maps_to_the_same_motion_in_the_input_frame():
     assert np.array_equal(WorkingView.of_input(160, 120).theta_to_input(theta_w), theta_w)
 
 
+@pytest.mark.parametrize("view", [WorkingView((640, 480), (0, 480, 0, 640), (247, 185)),
+                                  WorkingView((320, 180), (0, 180, 40, 280), (240, 180)),
+                                  WorkingView((1280, 720), (0, 720, 160, 1120), (247, 185)),
+                                  WorkingView.of_input(160, 120)])
+def test_the_scalar_maps_give_the_array_maps_numbers_bit_for_bit(view):
+    # the segmenter maps its centroid and face centre with the scalar forms: the perception outputs must not
+    # move by a bit (the tracker-real and Table 1 figures were measured with the array forms)
+    rng = np.random.default_rng(11)
+    for x, y in rng.uniform(-300, 300, (500, 2)):
+        expected = view.point_to_input(np.array([x, y]))
+        assert view.point_xy_to_input(np.float64(x), np.float64(y)) == (expected[0], expected[1])
+    for column, row in rng.uniform(-5, 300, (500, 2)):
+        expected = view.point_to_input(pixel_to_image(column, row, *view.size))
+        assert view.pixel_xy_to_input(column, row) == (expected[0], expected[1])
+    # theta_to_input with its constants cached: the formula of its docstring with the array maps, to the bit
+    for theta_w in rng.normal(0, 1, (50, 6)):
+        v0, vx, vy, u0, ux, uy = theta_w
+        sx, sy = view.scale
+        ox, oy = view.point_to_input(np.zeros(2))
+        expected = np.array([(v0 - vx * sx * ox - vy * sy * oy) / sy, vx * sx / sy, vy,
+                             (u0 - ux * sx * ox - uy * sy * oy) / sx, ux, uy * sy / sx])
+        assert np.array_equal(view.theta_to_input(theta_w), theta_w if view.identity else expected)
+
+
 def upscaled(frames, factor, bars=0):
     height, width = frames.shape[1:3]
     out = np.zeros((len(frames), height * factor + 2 * bars, width * factor, 3), np.uint8)

@@ -26,6 +26,7 @@ affine flow, px/frame) and :meth:`WorkingView.mask_to_input` (the hand mask, inp
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -137,6 +138,38 @@ class WorkingView:
         column, row = image_to_pixel(xy, *self.size)
         return pixel_to_image(*self.pixel_to_input(column, row), *self.input_size)
 
+    @cached_property
+    def _mapping(self) -> tuple:
+        """(identity, sx, sy, top, left, half input width, half input height, half working width, half
+        working height) (the halves are (n - 1) / 2): the constants of the working -> input maps, once."""
+        sx, sy = self.scale
+        top, _, left, _ = self.box
+        (width, height), (work_w, work_h) = self.input_size, self.size
+        return (self.identity, sx, sy, top, left, (width - 1) / 2.0, (height - 1) / 2.0, (work_w - 1) / 2.0,
+                (work_h - 1) / 2.0)
+
+    def point_xy_to_input(self, x: float, y: float) -> tuple[float, float]:
+        """:meth:`point_to_input` of one point (x, y) as two floats, bit for bit the same numbers, without
+        numpy's per-call overhead (the segmenter maps a point or two per frame)."""
+        identity, sx, sy, top, left, half_w, half_h, half_work_w, half_work_h = self._mapping
+        if identity:
+            return float(x), float(y)
+        column, row = x + half_work_w, half_work_h - y  # image_to_pixel
+        u, v = left + (column + 0.5) / sx - 0.5, top + (row + 0.5) / sy - 0.5  # pixel_to_input
+        return float(u - half_w), float(half_h - v)  # pixel_to_image
+
+    def pixel_xy_to_input(self, column: float, row: float) -> tuple[float, float]:
+        """The working pixel (column, row) as a point of the input image frame: ``point_to_input`` of
+        ``pixel_to_image(column, row, *size)``, bit for bit, as two floats."""
+        _, _, _, _, _, _, _, half_work_w, half_work_h = self._mapping
+        return self.point_xy_to_input(column - half_work_w, half_work_h - row)
+
+    @cached_property
+    def _origin_in_input(self) -> tuple[float, float]:
+        """The working image frame's origin in the input image frame (theta_to_input's ox, oy)."""
+        ox, oy = self.point_to_input(np.zeros(2))
+        return float(ox), float(oy)
+
     def length_to_input(self, width: float, height: float) -> tuple[float, float]:
         """A box's width and height in working px to input px."""
         sx, sy = self.scale
@@ -173,11 +206,11 @@ class WorkingView:
         With x_w = sx (x - ox), y_w = sy (y - oy) ((ox, oy): the working frame's origin in the input image
         frame) and u = u_w / sx, v = v_w / sy: u0 = (u0_w - ux_w sx ox - uy_w sy oy) / sx, ux = ux_w,
         uy = uy_w sy / sx, and likewise for v."""
-        v0, vx, vy, u0, ux, uy = np.asarray(theta, float)
-        if self.identity:
+        v0, vx, vy, u0, ux, uy = np.asarray(theta, float).tolist()  # floats: the same numbers, cheaper
+        identity, sx, sy = self._mapping[:3]
+        if identity:
             return np.array([v0, vx, vy, u0, ux, uy])
-        sx, sy = self.scale
-        ox, oy = self.point_to_input(np.zeros(2))
+        ox, oy = self._origin_in_input
         return np.array([(v0 - vx * sx * ox - vy * sy * oy) / sy, vx * sx / sy, vy,
                          (u0 - ux * sx * ox - uy * sy * oy) / sx, ux, uy * sy / sx])
 

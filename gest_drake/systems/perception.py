@@ -28,7 +28,6 @@ from pydrake.systems.sensors import ImageRgba8U
 from gest_drake.core import flow as flow_core
 from gest_drake.core import mhi as mhi_core
 from gest_drake.core import neurons as neuron_core
-from gest_drake.core.camera import pixel_to_image
 from gest_drake.core.hand import ColourModel, HandConfig, HandObservation
 from gest_drake.core.tracking import SSGA1Tracker, Tracker, grey_frame
 from gest_drake.core.view import WorkingView
@@ -181,7 +180,7 @@ class HandSegmenter(LeafSystem):
         if not o.found:
             output.SetFromVector(np.zeros(4))
             return
-        x, y = self._view.point_to_input(o.centroid)
+        x, y = self._view.point_xy_to_input(o.centroid[0], o.centroid[1])
         output.SetFromVector([1.0, x, y, self._view.area_to_input(o.area)])
 
     def _calc_mask(self, context, output) -> None:
@@ -194,8 +193,7 @@ class HandSegmenter(LeafSystem):
             output.SetFromVector(np.zeros(5))
             return
         column, row = face.centre
-        work_w, work_h = self._view.size
-        x, y = self._view.point_to_input(pixel_to_image(column, row, work_w, work_h))
+        x, y = self._view.pixel_xy_to_input(column, row)
         width, height = self._view.length_to_input(face.width, face.height)
         output.SetFromVector([1.0, x, y, width, height])
 
