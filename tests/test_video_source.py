@@ -56,6 +56,16 @@ def test_simulation_ends_after_the_last_frame():
     np.testing.assert_array_equal(logger.FindLog(simulator.get_context()).data()[0], [0, 1, 2, 3, 4])
 
 
+def test_the_end_is_one_event_not_one_per_frame():
+    # the source's termination check fires at the end only: one publish over the whole video (it fired on
+    # every frame before, each a simulator step and a Python call), and the simulation still ends there
+    simulator = Simulator(VideoSource(colour_frames(count=7), fps=30.0))
+    status = simulator.AdvanceTo(100.0)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert simulator.get_num_publishes() == 1
+    assert simulator.get_context().get_time() == pytest.approx((7 - 1 + 0.9) / 30.0)
+
+
 def test_reads_a_video_file_with_its_frame_rate(tmp_path):
     frames = np.zeros((4, 32, 48, 3), np.uint8)
     frames[..., 0] = 200

@@ -83,7 +83,7 @@ class VideoSource(LeafSystem):
         frame_index (1): k.
         frame_time (1): k / fps, seconds.
 
-    No inputs, no state. A periodic publish event at (T - 1 + 0.9) / fps returns
+    No inputs, no state. A publish event at (T - 1 + 0.9) / fps (the first of a periodic one) returns
     ``EventStatus.ReachedTermination``, so ``Simulator.AdvanceTo(np.inf)`` stops cleanly after the
     last frame has been processed (gest_drake.systems.timing).
 
@@ -110,7 +110,9 @@ class VideoSource(LeafSystem):
                                      prerequisites_of_calc={self.time_ticket()})
         self.DeclareVectorOutputPort("frame_time", BasicVector(1), self._calc_time,
                                      prerequisites_of_calc={self.time_ticket()})
-        self.DeclarePeriodicPublishEvent(1.0 / self._fps, END_OFFSET / self._fps, self._check_end)
+        # The end, once: a publish event at the end time alone (then every period after it, never reached),
+        # not one per frame (each costs the simulator a step and a Python call).
+        self.DeclarePeriodicPublishEvent(1.0 / self._fps, self.duration, self._check_end)
 
     @classmethod
     def from_file(cls, path: os.PathLike | str, fps: float | None = None) -> "VideoSource":
