@@ -246,3 +246,21 @@ def test_connected_components_match_opencvs_default_and_scipy():
         pairs = {(a, b) for a, b in zip(labels.ravel().tolist(), reference.ravel().tolist())}
         present = len(np.unique(labels))
         assert len(pairs) == present == len({a for a, _ in pairs}) == len({b for _, b in pairs})
+
+
+def test_upsampled_block_is_the_per_pixel_lookup_of_the_half_resolution_map():
+    # the distal hand reads the half-resolution background map over a full-resolution window; the sliced and
+    # repeated block must hold exactly what indexing every pixel (r // sub, c // sub) gives, at odd sizes too
+    from gest_drake.core.hand import _upsampled
+
+    rng = np.random.default_rng(5)
+    for shape in ((93, 124), (60, 80), (1, 7)):
+        half = rng.random(shape).astype(np.float32)
+        for sub in (1, 2):
+            height, width = shape[0] * sub - (sub - 1), shape[1] * sub - (sub - 1)  # an odd full size
+            for _ in range(200):
+                r0 = int(rng.integers(0, height)); r1 = int(rng.integers(r0 + 1, height + 1))
+                c0 = int(rng.integers(0, width)); c1 = int(rng.integers(c0 + 1, width + 1))
+                expected = half[np.arange(r0, r1)[:, None] // sub, np.arange(c0, c1)[None, :] // sub]
+                got = _upsampled(half, r0, r1, c0, c1, sub)
+                assert got.shape == expected.shape and np.array_equal(got, expected)

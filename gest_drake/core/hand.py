@@ -638,7 +638,7 @@ class HandTracker:
         grow = int(np.ceil(1.5 * reach))
         r0, r1 = max(int(ys[k]) - grow, 0), min(int(ys[k]) + grow + 1, height)
         c0, c1 = max(int(xs[k]) - grow, 0), min(int(xs[k]) + grow + 1, width)
-        fresh = (background < c.background_skin)[np.arange(r0, r1)[:, None] // sub, np.arange(c0, c1)[None, :] // sub]
+        fresh = _upsampled(background, r0, r1, c0, c1, sub) < c.background_skin
         window = ((prob[r0:r1, c0:c1] >= c.distal_grow) & (energy[r0:r1, c0:c1] >= c.distal_motion)
                   & fresh).view(np.uint8)
         inside = (ys >= r0) & (ys < r1) & (xs >= c0) & (xs < c1)
@@ -822,6 +822,17 @@ def components_with_stats(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray
 def _components(mask: np.ndarray) -> tuple[int, np.ndarray]:
     """``cv2.connectedComponents(mask, connectivity=8)`` by the BBDT algorithm (see components_with_stats)."""
     return cv2.connectedComponentsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_BBDT)
+
+
+def _upsampled(half: np.ndarray, r0: int, r1: int, c0: int, c1: int, sub: int) -> np.ndarray:
+    """Rows r0..r1 and columns c0..c1 (end exclusive) of the full-resolution image whose pixel (r, c) is
+    ``half[r // sub, c // sub]``: ``half[np.arange(r0, r1)[:, None] // sub, np.arange(c0, c1)[None, :] // sub]``,
+    the same values, by slicing and repeating the half-resolution block instead of indexing every pixel."""
+    if sub == 1:
+        return half[r0:r1, c0:c1]
+    block = half[r0 // sub:(r1 - 1) // sub + 1, c0 // sub:(c1 - 1) // sub + 1]
+    full = block.repeat(sub, axis=0).repeat(sub, axis=1)
+    return full[r0 % sub:r0 % sub + (r1 - r0), c0 % sub:c0 % sub + (c1 - c0)]
 
 
 def _box_holds(box: tuple[slice, slice], point: np.ndarray) -> bool:
