@@ -10,7 +10,7 @@ lengths in body units, so the distance to the camera and the framing do not chan
 the person's face: when the perception chain knows a face (``body`` rows, gest_drake.systems.perception:
 the face box of gest_drake.core.face, kept between detections), lengths are divided by HAND_PER_FACE x
 the mean face width over the frames where it is known, i.e. they are counted in nominal hand sizes
-measured by the face (HAND_PER_FACE: the demonstrator's tracked hand size per face width, 0.60; the
+measured by the face (HAND_PER_FACE: the demonstrator's tracked hand size per face width, 0.67; the
 real person of the shared clips has 0.77, see below). When no face is known (the papers' default
 demonstrator, which has no face a cascade finds; a take filmed too far away) the unit is the tracked
 hand's own mean size s = sqrt(area): the same unit (a nominal hand size) measured by the hand, and for a
@@ -77,12 +77,13 @@ MAX_HAND_SPEED = 40.0
 # The tracked hand's size sqrt(area) per face width (the face box of gest_drake.core.face): the body unit's
 # nominal ratio (module doc), the demonstrator's, because the fallback (no face found) is the demonstrator's
 # case: the papers' takes and realistic takes filmed too far for the cascade. Measured as the median over
-# takes of (median tracked hand size / median face width): realistic demonstrator takes (--realism, 320x180
-# and 320x240, seeds 0 and 5) with the face found and the hand tracked within one hand size on most
-# frames: 0.60 (13 takes, 0.40-0.79). The shared real clips give 0.77 (20 clips, 0.63-0.86): the person's
-# tracked hand is larger for his face than the demonstrator's; in face units the two are compared as bodies,
-# in hand units they were not.
-HAND_PER_FACE = 0.60
+# takes of (median tracked hand size / median face width) on realistic demonstrator takes (--realism) with
+# the face found and the hand tracked within one hand size on at least half of the frames: 0.67 on a
+# 100-take 320x180 set with the whole-arm gestures (30 such takes, quartiles 0.61-0.77); 0.60 on 36 earlier
+# takes (13 such). The shared real clips give 0.77 (20 clips, 0.63-0.86): the person's tracked hand is
+# larger for his face than the demonstrator's; in face units the two are compared as bodies, in hand units
+# they were not.
+HAND_PER_FACE = 0.67
 TAKE_FEATURES = {p.name: N_PULSES if p.paper_features else N_PULSES + 2 * N_DIRECTIONS + 5 + N_RHYTHM
                  for p in PRESETS}
 
