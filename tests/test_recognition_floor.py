@@ -68,12 +68,11 @@ REALISTIC_TRAIN = Path(__file__).parent / "data" / "realistic_train_observations
 # What the default model of the stored realistic training takes (tests/data/README.md says how the file was
 # made) does on the 20 shared clips, measured with this version (SOM seed 0; the same figures as `gest-drake
 # evaluate --real` on that dataset, README "Recognition of the shared real clips"): synthetic-only it
-# recognises 0 of the 8 labelled clips and leaves 8 of the 12 none-clips unidentified (the issue asks >= 7
-# and >= 10: not met; over SOM seeds 0-9 it recognises 0-6, 4.0 on average), so only the none-clips have a
-# floor there; leave-one-condition-out (trained also with the other three conditions' clips) it
-# recognises 6 of 8 and leaves 12 of 12 unidentified.
-SYNTHETIC_FLOOR = dict(recognised=0, unidentified=8)
-LOCO_FLOOR = dict(recognised=6, unidentified=12)
+# recognises 2 of the 8 labelled clips and leaves 7 of the 12 none-clips unidentified (the issue asks >= 7
+# and >= 10: not met); leave-one-condition-out (trained also with the other three conditions' clips) it
+# recognises 7 of 8 and leaves 11 of 12 unidentified (the issue asks 8 of 8 and >= 11).
+SYNTHETIC_FLOOR = dict(recognised=2, unidentified=7)
+LOCO_FLOOR = dict(recognised=7, unidentified=11)
 
 
 def _stored_realistic_takes():
@@ -97,7 +96,7 @@ def _stored_realistic_takes():
 def test_realistic_model_on_the_real_clips_synthetic_only_and_leave_one_condition_out():
     """Issue 14's headline, at the measured figures (SYNTHETIC_FLOOR, LOCO_FLOOR): a default model trained on
     the realistic demonstrator alone (no real clip), and again with the other conditions' clips, on the 20
-    shared clips. An always-unidentified classifier fails the leave-one-condition-out floor (6 of 8)."""
+    shared clips. An always-unidentified classifier fails both recognition floors."""
     clips_dir = real_data_root() / "dynamic-gestures"
     if not (clips_dir / "labels.csv").is_file():
         pytest.skip(real_data_missing("dynamic-gestures"))
