@@ -1,0 +1,57 @@
+"""How often OpenCV's frontal-face cascade finds the realistic demonstrator's face (README, "The realistic
+demonstrator's face and body units"): for each size and camera distance, 3 realistic takes (seed 11) x 4
+frames, FaceDetector.detect on the whole frame (as the hand tracker's first search); a box counts when its
+centre lies within the face ellipsoid's projected half-width and half-height (scene ground truth).
+
+    python examples/face_found.py [TAKES]      # one JSON line per size and distance
+"""
+
+import json
+import sys
+
+import numpy as np
+
+import gest_drake.demonstrator.webcam as webcam
+from gest_drake.core.camera import image_to_pixel
+from gest_drake.core.face import FaceDetector
+from gest_drake.demonstrator.scene import build_demonstrator_diagram, kinematic_truth
+from gest_drake.demonstrator.take import sample_take, take_seed
+
+SIZES = [(160, 120), (320, 180), (320, 240), (640, 480)]
+DISTANCES = [1.5, 2.0, 2.5, 3.0, 3.5, 4.0]
+
+
+def main(takes: int = 3, frames: int = 4) -> None:
+    detector = FaceDetector()
+    for width, height in SIZES:
+        for distance in DISTANCES:
+            webcam.DISTANCE_M = (distance, distance)  # every take drawn at this distance (same draws otherwise)
+            on_head, searched, face_widths = 0, 0, []
+            for k in range(takes):
+                gesture = 1 + k % 4
+                spec = sample_take("t", gesture, "train", take_seed(11, gesture, k), width=width, height=height,
+                                   realism=True)
+                built = build_demonstrator_diagram(spec)
+                u, v = image_to_pixel(kinematic_truth(spec, built)["face_px"][0], width, height)
+                centre = built.X_WC.inverse().multiply(built.plant.GetFrameByName("face_center").CalcPoseInWorld(
+                    built.plant.CreateDefaultContext()).translation())
+                face_w = 2 * 0.075 * spec.body_scale * built.K[0, 0] / centre[2]
+                face_h = face_w * 0.11 / 0.075
+                face_widths.append(face_w)
+                if not (0 <= u < width and 0 <= v < height):
+                    continue
+                context = built.diagram.CreateDefaultContext()
+                for t in np.linspace(0.1, spec.times[-1], frames):
+                    context.SetTime(float(t))
+                    frame = np.ascontiguousarray(built.diagram.GetOutputPort("color_image").Eval(context).data[:, :, :3])
+                    box = detector.detect(frame)
+                    searched += 1
+                    if box is not None and abs(box.centre[0] - u) < 0.5 * face_w and abs(box.centre[1] - v) < 0.5 * face_h:
+                        on_head += 1
+            print(json.dumps(dict(size=f"{width}x{height}", distance_m=distance,
+                                  face_px=round(float(np.median(face_widths)), 1), searched=searched, on_head=on_head)),
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
