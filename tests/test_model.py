@@ -175,3 +175,29 @@ def test_negatives_train_the_classifier_only(small_dataset):
     assert sum(model.classify(o).gesture == 0 for o in negatives) >= len(negatives) - 1
     with pytest.raises(InvalidArgument, match="at least one gesture"):
         GestureModel.fit(negatives, validation.joint_angles(), [0] * len(negatives))
+
+
+def test_takes_without_a_tracked_hand_do_not_train_the_classifier(small_dataset):
+    """A take whose hand the tracker found on fewer than MIN_FOUND_SHARE of its frames (a realistic take
+    filmed from 4 m, say) describes no motion: it does not train the SOM (else a "no hand" node answers
+    its gesture), and the model says so in its info; a take found just often enough still trains it."""
+    from gest_drake.model import MIN_FOUND_SHARE
+    from gest_drake.training import train_model
+
+    _, observations = train_model(small_dataset, None, progress=False)
+    train = dataset_takes(small_dataset, "train")
+    lost = dict(observations[1], found=np.zeros_like(np.asarray(observations[1]["found"], bool)))
+    few = np.asarray(observations[2]["found"], bool).copy()
+    few[: int(np.ceil(MIN_FOUND_SHARE * len(few)))] = True
+    few[int(np.ceil(MIN_FOUND_SHARE * len(few))):] = False
+    barely = dict(observations[2], found=few)  # found on exactly the share (rounded up): kept
+    angles = train.joint_angles()
+    model = GestureModel.fit(observations + [lost, barely], angles + [angles[1], angles[2]],
+                             train.labels + [train.labels[1], train.labels[2]], seed=0)
+    assert model.recogniser.som.node_counts_.sum() == len(observations) + 1  # every take but the lost one
+    assert model.info["classifier_left_out"]["takes"] == 1
+    assert model.info["classifier_left_out"]["labels"] == [train.labels[1]]
+    plain = GestureModel.fit(observations, angles, train.labels, seed=0)
+    assert "classifier_left_out" not in plain.info  # the default dataset's model manifest is unchanged
+    with pytest.raises(InvalidArgument, match="25%"):
+        plain.fit_classifier([lost], [train.labels[1]])
