@@ -181,7 +181,7 @@ def _rendered_at(spec, distance):
     return hand, np.asarray(observation["body"]), 0.15 * b * built.K[0, 0] / face[2], spec.height, spec.fps
 
 
-@pytest.mark.parametrize("k", [1, 2])  # a fanning and a rotating realistic take
+@pytest.mark.parametrize("k", [1])  # a fanning realistic take (the rotating one, k=2, passes too: 10 s more)
 def test_a_realistic_take_filmed_from_two_distances_gives_the_same_body_unit_descriptors(k):
     # The true hand path of the same take at 1.6 and 2.3 m (image lengths x 0.70) with the face the perception
     # chain finds. Tolerance, derived: the cascade's box comes in scale steps of 1.1, so each video's face

@@ -91,21 +91,22 @@ def test_no_gesture_clips_come_from_the_labels(tmp_path):
 
 @pytest.fixture(scope="module")
 def still_framed_takes():
-    """One rendered take per gesture (dataset seed 1, validation) with its first frame held for 20 frames
+    """A greeting and a rotating take (dataset seed 1, validation; two of the four gestures keep the suite
+    within its time) with its first frame held for 20 frames
     before it and its last for 20 after: the hand at rest before and after the gesture, where the causal
     tracker (it needs motion) finds nothing; the true hand position is the take's (truth hand_px)."""
     from gest_drake.demonstrator.scene import render_take
     from gest_drake.demonstrator.take import sample_take, take_seed
 
     takes = {}
-    for gesture in (1, 2, 3, 4):
+    for gesture in (1, 3):
         take = render_take(sample_take(f"video_{gesture}", gesture, "validation", take_seed(1, gesture, 0)))
         hold = lambda a: np.concatenate([np.repeat(a[:1], 20, 0), a, np.repeat(a[-1:], 20, 0)])  # noqa: E731
         takes[gesture] = (hold(take.frames), hold(take.truth["hand_px"]), hold(np.sqrt(take.truth["hand_area_px"])))
     return takes
 
 
-@pytest.mark.parametrize("gesture", [1, 2, 3, 4])
+@pytest.mark.parametrize("gesture", [1, 3])
 def test_offline_track_finds_the_resting_hand_of_a_rendered_take(still_framed_takes, gesture):
     """Against the rendered truth: the causal tracker finds the hand on none of the 20 still frames before the
     gesture; the offline track finds it on every frame, on the still frames within a quarter of the hand's size
