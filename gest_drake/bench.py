@@ -267,13 +267,14 @@ def upscaled_clip(frames: np.ndarray, width: int, height: int) -> np.ndarray:
 
 
 def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REAL_CLIP,
-                          data_dir: os.PathLike | str | None = None) -> list[BenchRow]:
+                          data_dir: os.PathLike | str | None = None, repeats: int = 3) -> list[BenchRow]:
     """Milliseconds per frame of the whole perception diagram (Drake simulator included) and of OpenCV's
     DIS (medium preset; OpenCV's default threads and one thread) on the same frames, in the same run, and
     the ratio of the diagram's time to DIS's, and both on one core by CPU time (time.process_time, OpenCV on one
     thread: the issue's "<= 3.3 ms per frame on one core"): one real clip of the shared real clips
     (gest_drake.realclips.real_data_dir, ``dynamic-gestures/<clip>``, 100 frames at 20 fps) upscaled to each
-    size (:func:`upscaled_clip`). Without the clips each size's row says so (value NaN)."""
+    size (:func:`upscaled_clip`). Without the clips each size's row says so (value NaN). Each time is the best
+    of ``repeats`` runs."""
     import cv2
 
     from gest_drake.core.opencv_threads import one_thread
@@ -297,15 +298,15 @@ def bench_perception_real(sizes=((640, 480), (1280, 720)), clip: str = BENCH_REA
         source = FrameArray(frames, fps)
         view = working_view(source, PerceptionConfig())
         built = build_perception_diagram(source, PerceptionConfig())
-        diagram_ms = 1000 * _best_of(lambda: run_perception(built), 3) / count
+        diagram_ms = 1000 * _best_of(lambda: run_perception(built), repeats) / count
         dis = cv2.DISOpticalFlow_create(cv2.DISOPTICAL_FLOW_PRESET_MEDIUM)
-        dis_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count)
+        dis_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count, repeats)
         with one_thread():
-            dis_one_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count)
+            dis_one_ms = _per_frame_ms(lambda k: dis.calc(grey[k - 1], grey[k], None), count, repeats)
             # one core: the diagram (its cores run OpenCV on one thread) and DIS on one thread, by the CPU time
             # this process used, alternating so that both see the same load
             diagram_cpu = dis_cpu = np.inf
-            for _ in range(3):
+            for _ in range(repeats):
                 diagram_cpu = min(diagram_cpu, 1000 * _best_of(lambda: run_perception(built), 1, time.process_time) / count)
                 dis_cpu = min(dis_cpu, 1000 * _best_of(
                     lambda: [dis.calc(grey[k - 1], grey[k], None) for k in range(count)], 1, time.process_time) / count)

@@ -14,7 +14,7 @@ from conftest import real_data_missing, real_data_root
 def test_real_clip_rows_have_the_one_core_cpu_figures_and_their_ratios():
     from gest_drake.bench import bench_perception_real
 
-    rows = {row.what: row for row in bench_perception_real(sizes=((320, 240),), data_dir=real_data_root())}
+    rows = {row.what: row for row in bench_perception_real(sizes=((320, 240),), data_dir=real_data_root(), repeats=1)}
     size = "320x240 (real clip 2m_Clear/clip_3.avi upscaled)"
     cpu = rows["320x240 perception, one thread, CPU ms/frame"]
     dis = rows[f"OpenCV DIS flow (medium), one thread, CPU ms/frame {size}"]
