@@ -78,7 +78,7 @@ def offline_hand(source, perception: PerceptionConfig | None = None, seed: int |
     if isinstance(source, VideoFile):
         frames = read_video(source.path)
     elif isinstance(source, FrameArray):
-        frames = np.stack([source._reader.frame(k) for k in range(source.num_frames)])
+        frames = source.frames
     else:
         raise GestDrakeError(f"{getattr(source, 'name', source)}: the offline hand track needs a recorded video "
                              "(a file or frames in memory), not a live source")

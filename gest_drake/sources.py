@@ -115,6 +115,11 @@ class FrameArray(_Recorded):
 
         super().__init__(ArrayFrames(frames, name), fps, name)
 
+    @property
+    def frames(self) -> np.ndarray:
+        """The frames (T x H x W x 3 uint8 RGB, as checked on construction; not a copy)."""
+        return self._reader.frames
+
 
 class DemonstratorCamera:
     """The simulated demonstrator performing a take (gest_drake.demonstrator.take.TakeSpec), filmed by
