@@ -184,6 +184,10 @@ class HandConfig:
     # energy is below this and a moving target-colour blob lies beyond the gate: a hand hanging nearly still
     # (the other hand, swaying with the body) does not keep the track from the arm that gestures.
     prior_release_motion: float = 0.5
+    # While the face is known, a frame whose fittest template fails the motion test (a still skin-coloured
+    # door, table or lamp shade filling the largest template outweighs a small moving hand: still pixels count
+    # still_weight each) tries the population's fittest template by motion alone (w = p E) as well.
+    still_rescue: bool = True
     # The scene's own target colour (a slow running mean of the probability, memory ~50 frames, from the
     # first frame on) is left out of the arm region: a hand moving in front of a wooden picture frame.
     background_decay: float = 0.98
@@ -516,18 +520,10 @@ class HandTracker:
         # 4. observation
         mask, rows, cols = self._hand_mask(best, prob, grey)
         area = int(mask.sum())
-        found = area >= c.min_area_frac * height * width
-        if found:
-            motion = float(energy[rows, cols][mask].mean())
-            jump = np.hypot(best[0] - state.best[0], best[1] - state.best[1])
-            if tracking and jump <= c.gate_frac * height:
-                found = motion >= c.keep_motion
-            else:
-                ys, xs = np.nonzero(mask)
-                sub = self._subsampling(height, width)
-                settled = persistence[(ys + rows.start) // sub, (xs + cols.start) // sub].mean()
-                needed = c.acquire_motion_persistent if settled >= c.face_persistence else c.acquire_motion
-                found = motion >= needed
+        found = self._found(best, mask, rows, cols, area, energy, persistence, state, tracking)
+        if not found and person is not None and c.still_rescue:
+            best, mask, rows, cols, area, found = self._moving_instead(best, pop, prob, energy, grey, geo, state,
+                                                                       persistence, tracking)
         if found and person is not None and c.distal_hand:
             mask, rows, cols = self._distal_hand(mask, rows, cols, prob, energy, background, person)
             area = int(mask.sum())
@@ -573,6 +569,39 @@ class HandTracker:
                     np.maximum(calibrated.table, fitted.table), fitted.name)
                 count += 1
         return (found if found is not None else face), index, calibrated, count
+
+    def _found(self, template, mask, rows, cols, area, energy, persistence, state, tracking) -> bool:
+        """The found test of a template's ``mask`` (the window ``[rows, cols]``, ``area`` pixels): the mask is
+        big enough and moves enough (``keep_motion`` within the gate of a track, else ``acquire_motion``, or
+        ``acquire_motion_persistent`` on persistent skin)."""
+        c = self.config
+        height, width = energy.shape
+        if area < c.min_area_frac * height * width:
+            return False
+        motion = float(energy[rows, cols][mask].mean())
+        jump = np.hypot(template[0] - state.best[0], template[1] - state.best[1])
+        if tracking and jump <= c.gate_frac * height:
+            return motion >= c.keep_motion
+        ys, xs = np.nonzero(mask)
+        sub = self._subsampling(height, width)
+        settled = persistence[(ys + rows.start) // sub, (xs + cols.start) // sub].mean()
+        return motion >= (c.acquire_motion_persistent if settled >= c.face_persistence else c.acquire_motion)
+
+    def _moving_instead(self, best, pop, prob, energy, grey, geo, state, persistence, tracking):
+        """``still_rescue``: the population's fittest template under the motion-only weight ``w = p E`` (Eq. 1
+        with still_weight 0 and no tracking prior), if it passes the found test where ``best`` did not.
+        Returns (template, mask, rows, cols, area, found); ``best`` and an empty mask when it does not."""
+        c = self.config
+        fmap = energy * prob
+        fmap += np.float32(c.eta) * prob
+        fmap -= np.float32(c.eta)
+        flat = cv2.copyMakeBorder(fmap, geo.pad, geo.pad, geo.pad, geo.pad, cv2.BORDER_CONSTANT, value=0.0).ravel()
+        moving = pop[int(np.argmax(self._fitness(pop, flat, geo)))].copy()
+        mask, rows, cols = self._hand_mask(moving, prob, grey)
+        area = int(mask.sum())
+        if not self._found(moving, mask, rows, cols, area, energy, persistence, state, tracking):
+            return best, mask, rows, cols, 0, False
+        return moving, mask, rows, cols, area, True
 
     def _prior_released(self, best: np.ndarray, energy: np.ndarray, seeds: np.ndarray, height: int) -> bool:
         """Whether the tracking prior is let go this frame: the previous best template's box has a mean motion

@@ -23,7 +23,8 @@ class WebcamLook:
     """The pipeline's parameters for one take (drawn by the take's seed).
 
     Attributes:
-        exposure_ev: exposure relative to the render, stops (positive: brighter, highlights clip).
+        exposure_ev: exposure relative to the render, stops (positive: brighter, highlights clip); with
+            ``auto_exposure``, relative to the auto-exposed level.
         white_balance: per-channel gains (R, G, B) of the colour cast, applied in linear light.
         gamma: the tone curve's exponent from linear light to the output (about 1 / 2.2).
         contrast: S-curve strength around mid-grey (0: none).
@@ -38,6 +39,12 @@ class WebcamLook:
         chroma_noise: share of the noise that differs between channels.
         gain_jitter: per-frame relative exposure flicker (standard deviation).
         jpeg_quality: JPEG quality of the Motion-JPEG compression (0-100).
+        auto_exposure: the mean grey level (0-255) the webcam's auto-exposure brings each frame to, before
+            vignetting and noise (0: off, the gain is ``exposure_ev`` alone). A webcam meters the whole
+            picture: a white wall lit by a window comes out light grey with the person darker, not clipped
+            to white (the shared real clips' frames have a mean grey level of 86-147; a fixed exposure put
+            the wall of a quarter of the realistic takes above 190, and a face-calibrated skin model that
+            accepts an over-exposed hand then takes the whole wall for skin).
     """
 
     exposure_ev: float = 0.0
@@ -54,13 +61,16 @@ class WebcamLook:
     chroma_noise: float = 0.0
     gain_jitter: float = 0.0
     jpeg_quality: int = 95
+    auto_exposure: float = 0.0
 
     def to_json(self) -> dict:
+        extra = dict(auto_exposure=self.auto_exposure) if self.auto_exposure else {}  # old takes' JSON as it was
         return dict(exposure_ev=self.exposure_ev, white_balance=list(self.white_balance), gamma=self.gamma,
                     contrast=self.contrast, saturation=self.saturation, vignetting=self.vignetting,
                     light_centre=list(self.light_centre), black_level=self.black_level,
                     lens_blur_px=self.lens_blur_px, shot_noise=self.shot_noise, read_noise=self.read_noise,
-                    chroma_noise=self.chroma_noise, gain_jitter=self.gain_jitter, jpeg_quality=self.jpeg_quality)
+                    chroma_noise=self.chroma_noise, gain_jitter=self.gain_jitter, jpeg_quality=self.jpeg_quality,
+                    **extra)
 
     @classmethod
     def from_json(cls, data: dict) -> "WebcamLook":
@@ -98,6 +108,19 @@ def tone_lut(look: WebcamLook, gain: float) -> np.ndarray:
     return np.clip(np.rint(255.0 * out), 0, 255).astype(np.uint8)[None]
 
 
+def auto_exposure_gain(frame: np.ndarray, look: WebcamLook, target: float) -> float:
+    """The gain (linear light) that brings the mean grey level of ``frame`` (H x W x 3 uint8 RGB) after the
+    tone curve of ``look`` to ``target`` (0-255), by bisection on its logarithm (within 1/64 stop, gains
+    1/16 to 16), metered on every 4th row and column."""
+    sample = np.ascontiguousarray(frame[::4, ::4, :3])
+    lo, hi = -4.0, 4.0
+    for _ in range(9):
+        mid = 0.5 * (lo + hi)
+        level = float(cv2.cvtColor(cv2.LUT(sample, tone_lut(look, 2.0 ** mid)), cv2.COLOR_RGB2GRAY).mean())
+        lo, hi = (mid, hi) if level < target else (lo, mid)
+    return float(2.0 ** (0.5 * (lo + hi)))
+
+
 def apply_webcam(frame: np.ndarray, look: WebcamLook, rng: np.random.Generator) -> np.ndarray:
     """Returns the frame a webcam with ``look`` would deliver for the rendered ``frame``.
 
@@ -114,6 +137,8 @@ def apply_webcam(frame: np.ndarray, look: WebcamLook, rng: np.random.Generator) 
     if frame.dtype != np.uint8:
         frame = np.clip(np.rint(frame), 0, 255).astype(np.uint8)
     gain = 2.0 ** look.exposure_ev * (1.0 + look.gain_jitter * rng.standard_normal())
+    if look.auto_exposure > 0:
+        gain *= auto_exposure_gain(frame, look, look.auto_exposure)
     toned = cv2.LUT(np.ascontiguousarray(frame), tone_lut(look, gain))
     out = toned.astype(np.float32)
     if look.vignetting > 0:

@@ -10,11 +10,13 @@ A realistic take differs from a default one in what it shows and in how it is fi
 - the room: floor, ceiling, back and side walls, furniture built of boxes and low-poly meshes (sofa,
   shelves with books, table, floor lamp, plant, pictures, door) and bright windows with curtains;
 - the framing: a webcam's field of view (38-50 degrees vertically at 4:3, 0.8 of it at 16:9; the real
-  clips' about 31-36), the camera 1.5-4 m away, 0.9-1.6 m high, pitched at the person, with the person anywhere in the frame (not always centred) and the arm's
-  working region, from the hand hanging at rest to the raised hand, in view;
+  clips' about 31-36), the camera 1.5-4 m away but no farther than where the face is still MIN_FACE_PX
+  wide, 0.9-1.6 m high, pitched at the person, with the person anywhere in the frame (not always centred)
+  and the arm's working region, from the hand hanging at rest to the raised hand, in view;
 - the camera: motion blur (sub-frames averaged over the exposure), then gest_drake.core.webcam's
-  pipeline: white balance off, exposure that clips windows, vignetting, lens softness, shot and read
-  noise with chroma noise, and Motion-JPEG compression at a low quality;
+  pipeline: white balance off, auto-exposure to a mean grey level (windows clip, walls do not),
+  vignetting, lens softness, shot and read noise with chroma noise, and Motion-JPEG compression at a low
+  quality;
 - the performance: as people perform the gestures on webcams (gest_drake.demonstrator.gestures,
   "How people perform them on webcams"): whole-arm variants of fanning and rotating besides the paper's,
   0.25-2 Hz, at least 1.25 cycles, amplitude 0.6-1.6 of the variant's nominal one, most takes starting
@@ -41,6 +43,16 @@ from gest_drake.demonstrator.body import DRAKE_NS, MAIN_RENDERER
 MIXED_SIZES = ((160, 120), (320, 180), (320, 240), (640, 360), (640, 480))
 MIXED_FPS = (15.0, 20.0, 24.0, 25.0, 30.0)
 DISTANCE_M = (1.5, 4.0)
+# The farthest a take is filmed from is also where its face is still MIN_FACE_PX wide (the face ellipsoid,
+# 0.15 m x body scale). Measured on 100 realistic 320 x 180 takes (1.5-4 m): the tracker knew the face on 8%
+# of the frames of takes with faces of 10-12 px, 40% at 12-14, 76% at 14-16 and 91-94% above; without it the
+# tracker runs uncalibrated, with no face to leave out and no arm to find the hand at the end of (within one
+# hand size of the hand on 13% of those frames, 49% with the face). The shared real clips' farthest faces
+# (3 m) are ~15 px wide and always found. So a 320 x 180 take drawn beyond ~2.7 m (2.3-3.2 by its field of
+# view and the person's size) is filmed from there; 640 x 480 ones keep the whole 1.5-4 m, 160 x 120 ones
+# are all filmed from 1.5 m.
+MIN_FACE_PX = 16.0
+FACE_WIDTH_M = 0.15
 FOV_Y_DEG = (38.0, 50.0)  # of a 4:3 frame; 0.8 of it for a wider one
 SHORT_SLEEVE_SHARE = 0.6
 
@@ -338,6 +350,10 @@ def _mesh(name: str, sx: float, sy: float, sz: float) -> str:
     return f"<mesh><uri>{_MESH}{name}.obj</uri><scale>{sx:.6g} {sy:.6g} {sz:.6g}</scale></mesh>"
 
 
+# Radii of the bare forearm's parts relative to the sleeved model's (short sleeves).
+_BARE_FOREARM = {"right_forearm": 0.8, "right_forearm_cap1": 0.875, "right_forearm_cap2": 0.75}
+
+
 def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_scale: float, hand_scale: float,
                        skin_rgb) -> str:
     """The demonstrator of a realistic take, from the default model's SDF text (body.demonstrator_sdf):
@@ -399,6 +415,14 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
             _, visual = visuals[name]
             visual.set("name", "skin_arm_" + name[len("shirt_"):])
             recolour(visual, skin_rgb)
+            # A bare forearm is thinner than the sleeve was (the model's 8 cm): 6.4 cm across, tapering
+            # from the elbow (7 cm) to the wrist (6 cm), narrower than the open hand at its end, as the
+            # shared real clips show it (a forearm as wide as the palm made one blob of hand and arm).
+            thin = _BARE_FOREARM.get(name[len("shirt_"):].replace("left_", "right_"))
+            if thin is not None:
+                node = visual.find("geometry/mesh/scale")
+                sx, sy, sz = (float(v) for v in node.text.split())
+                node.text = f"{sx * thin:.6g} {sy * thin:.6g} {sz * (thin if 'cap' in name else 1.0):.6g}"
         # The right upper arm: the sleeve covers its top share, skin below.
         link, sleeve = visuals["shirt_right_upper_arm"]
         top, bottom = -0.055 * a, -0.245 * a
@@ -436,6 +460,9 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     b = spec.body_scale
     distance = float(rng.uniform(*DISTANCE_M))
     fov_y = float(rng.uniform(*FOV_Y_DEG)) * (0.8 if width / height > 1.5 else 1.0)
+    # no farther than where the face is MIN_FACE_PX wide (a take drawn nearer keeps its distance)
+    farthest = FACE_WIDTH_M * b * height / 2 / np.tan(np.deg2rad(fov_y) / 2) / MIN_FACE_PX
+    distance = min(distance, max(farthest, DISTANCE_M[0]))
     half_h = distance * np.tan(np.deg2rad(fov_y) / 2)
     half_w = half_h * width / height
     # The region the arm works in (x: the right arm reaches to -0.75 m; z: the hand hanging at rest to the
@@ -458,8 +485,13 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     light = tuple(float(c) for c in np.clip([1.0 + 0.06 * warm, 1.0, 1.0 - 0.10 * warm], 0.8, 1.0))
     # The webcam's white balance corrects part of the cast at most.
     cast = float(rng.uniform(-0.12, 0.12))
+    # Auto-exposure to a mean grey level of 95-150 (the shared real clips' frames: 86-147), metering the whole
+    # picture as a webcam does; it clips the windows, not the walls. (One draw, as the fixed exposure of
+    # 0-1 stop that it replaces was: the draws after it are unchanged.)
+    metered = float(rng.uniform(0.0, 1.0))
     look = WebcamLook(
-        exposure_ev=float(rng.uniform(0.0, 1.0)),
+        exposure_ev=0.0,
+        auto_exposure=95.0 + 55.0 * metered,
         white_balance=tuple(float(g) for g in (1.0 + cast, 1.0, 1.0 - cast + rng.uniform(-0.04, 0.04))),
         gamma=float(rng.uniform(0.40, 0.50)),
         contrast=float(rng.uniform(-0.3, 0.3)),
