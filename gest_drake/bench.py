@@ -449,6 +449,26 @@ def bench_tracker_real() -> list[BenchRow]:
     return rows
 
 
+def bench_tracker_rendered(jobs: int | None = None, per_gesture: int = 2, negatives: int = 4) -> list[BenchRow]:
+    """The hand tracker against the render's truth on realistic takes (gest_drake.demonstrator.tracking_check):
+    ``per_gesture`` takes of each gesture and ``negatives`` negatives of ``gest-drake dataset --realism --size
+    320x180 --fps 30`` (seed 0), rendered into a temporary folder: frames with the hand visible, found, within
+    one hand size, on the face, and the frames on which the tracker knows the face."""
+    from gest_drake.demonstrator.dataset import write_dataset
+    from gest_drake.demonstrator.tracking_check import measure_dataset
+
+    with tempfile.TemporaryDirectory(prefix="gest-drake-bench-") as folder:
+        write_dataset(folder, per_gesture=per_gesture, train_per_gesture=0, size=(320, 180), fps=30.0,
+                      realism=True, negatives=negatives, jobs=jobs or os.cpu_count() or 1, progress=False)
+        total, _ = measure_dataset(folder)
+    label = f"{total.takes} realistic 320x180 takes"
+    return [BenchRow("tracker-rendered", f"{label}: frames with the hand visible", total.frames, "frames"),
+            BenchRow("tracker-rendered", f"{label}: found", 100 * total.found, "%"),
+            BenchRow("tracker-rendered", f"{label}: within 1 hand size", 100 * total.within_one, "%"),
+            BenchRow("tracker-rendered", f"{label}: frames on the face", total.on_face, "frames"),
+            BenchRow("tracker-rendered", f"{label}: face known", 100 * total.face_known, "% of frames")]
+
+
 def long_video(path: str, seconds: float = 300.0, size=(640, 480), fps: float = 30.0) -> int:
     """Writes a long colour video (Motion-JPEG) for the memory benchmark: a rendered rotating take at
     ``size`` played forwards and backwards, over and over, for ``seconds``. Returns its frame count."""
@@ -528,6 +548,7 @@ SUITES = {
     "imitation": lambda jobs=None: bench_imitation(),
     "dataset": lambda jobs=None: bench_dataset(jobs=jobs),
     "tracker-real": lambda jobs=None: bench_tracker_real(),  # not a speed: accuracy on the real clips
+    "tracker-rendered": lambda jobs=None: bench_tracker_rendered(jobs),  # accuracy on realistic renders
     "memory": lambda jobs=None: bench_memory(),  # not a speed: peak memory on a 5-minute video
 }
 

@@ -206,7 +206,9 @@ def _add_bench(subparsers) -> None:
                     "default 4 x 35-take dataset into a temporary folder with the process pool, then on a Dask "
                     "LocalCluster of as many workers in the same run; about five minutes on 2 cores); on request, "
                     "tracker-real (the hand tracker against the hand annotations of the shared real clips: "
-                    "$GEST_DRAKE_REAL_DATA or ../shared/data/real beside the checkout) and memory (peak "
+                    "$GEST_DRAKE_REAL_DATA or ../shared/data/real beside the checkout), tracker-rendered (the "
+                    "hand tracker against the truth of 12 realistic takes it renders at 320x180: found, within "
+                    "one hand size, on the face, face known; a few minutes) and memory (peak "
                     "resident memory of observe and imitate on a 5-minute 640x480 video and on 30 s of it: "
                     "videos are streamed; about 15 minutes on 2 cores). "
                     "Figures go to the README's benchmark table.",
@@ -214,7 +216,8 @@ def _add_bench(subparsers) -> None:
     parser.add_argument("suites", nargs="*", metavar="SUITE",
                         default=["render", "perception", "planning", "imitation", "dataset"],
                         help="which suites to run: render, perception, planning, imitation, dataset, tracker-real, "
-                             "memory (default: all but tracker-real and memory)")
+                             "tracker-rendered, memory (default: all but tracker-real, tracker-rendered and "
+                             "memory)")
     _add_jobs(parser, "parallel jobs for the dataset suite (default: all cores)", default=None)
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
     parser.set_defaults(run=_run_bench, parser=parser)

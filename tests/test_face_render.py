@@ -16,9 +16,11 @@ import pytest
 from gest_drake.core.camera import image_to_pixel
 from gest_drake.core.face import FaceDetector
 from gest_drake.demonstrator.take import sample_take, take_seed
+from gest_drake.demonstrator.webcam import HEAD_SCALE
 
-# The face ellipsoid's half-axes across and up (models/demonstrator.sdf, skin_face), metres at body scale 1.
-FACE_HALF_WIDTH_M, FACE_HALF_HEIGHT_M = 0.075, 0.11
+# The face ellipsoid's half-axes across and up (models/demonstrator.sdf, skin_face, x the realistic head's
+# scale), metres at body scale 1.
+FACE_HALF_WIDTH_M, FACE_HALF_HEIGHT_M = 0.075 * HEAD_SCALE, 0.11 * HEAD_SCALE
 
 
 def _framed(k: int, width: int, height: int, distance: float):

@@ -10,7 +10,7 @@ import pytest
 from gest_drake.core.webcam import WebcamLook, apply_webcam, auto_exposure_gain
 from gest_drake.demonstrator.take import sample_take, take_seed
 from gest_drake.demonstrator.tracking_check import compare, figures
-from gest_drake.demonstrator.webcam import DISTANCE_M, FACE_WIDTH_M, MIN_FACE_PX
+from gest_drake.demonstrator.webcam import DISTANCE_M, FACE_WIDTH_M, HEAD_SCALE, MIN_FACE_PX
 
 
 def _realistic(count: int, mixed_format: bool, size=(320, 180)):
@@ -20,8 +20,12 @@ def _realistic(count: int, mixed_format: bool, size=(320, 180)):
 
 def _face_px(spec) -> float:
     """The face ellipse's width in pixels at the camera's distance (pinhole: f = H / 2 / tan(fov / 2))."""
+    return _face_px_at(spec, spec.camera_distance)
+
+
+def _face_px_at(spec, distance: float) -> float:
     focal = spec.height / 2 / np.tan(np.deg2rad(spec.fov_y_deg) / 2)
-    return FACE_WIDTH_M * spec.body_scale * focal / spec.camera_distance
+    return FACE_WIDTH_M * HEAD_SCALE * spec.body_scale * focal / distance
 
 
 @pytest.mark.parametrize("mixed_format", [False, True])
@@ -31,9 +35,12 @@ def test_takes_are_never_filmed_from_where_the_face_is_too_small_to_find(mixed_f
     specs = _realistic(60, mixed_format)
     for spec in specs:
         assert DISTANCE_M[0] <= spec.camera_distance <= DISTANCE_M[1]
-        assert _face_px(spec) >= MIN_FACE_PX - 1e-6 or spec.camera_distance == pytest.approx(DISTANCE_M[0])
+        # a frame too small for such a face even at the nearest distance (160 x 120) keeps the drawn distance
+        assert _face_px(spec) >= MIN_FACE_PX - 1e-6 or _face_px_at(spec, DISTANCE_M[0]) < MIN_FACE_PX
+    small = [s.camera_distance for s in specs if _face_px_at(s, DISTANCE_M[0]) < MIN_FACE_PX]
+    assert not small or np.ptp(small) > 1.5
     distances = np.array([s.camera_distance for s in specs])
-    assert np.ptp(distances) > (1.5 if mixed_format else 0.9)  # the range is still used (2-3 m: the real clips')
+    assert np.ptp(distances) > (1.5 if mixed_format else 1.0)  # the range is still used (2-3 m: the real clips')
     if mixed_format:  # big frames are still filmed from up to 4 m
         assert max(s.camera_distance for s in specs if s.height >= 360) > 3.3
 
@@ -83,6 +90,12 @@ def test_compare_counts_frames_by_the_documented_rules():
     assert track.on_face.tolist() == [False, False, True, False, False]
     f = figures([track, track])
     assert (f.takes, f.frames, f.found, f.within_one, f.on_face, f.face_known) == (2, 8, 0.75, 0.25, 2, 0.8)
+    assert f.moving == 0 and np.isnan(f.moving_within_one)  # the hand stays put: rest frames
+    # moving: more than half a hand size (5 px) within half a second (2 frames at 4 fps) either side
+    truth["hand_px"] = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 6.0], [0.0, 12.0]])
+    moving = compare(np.ones(5, bool), truth["hand_px"], np.ones(5, bool), truth, fps=4.0)
+    assert moving.moving.tolist() == [False, True, True, True, False]  # frame 4: the hand is not visible
+    assert figures([moving]).moving_within_one == 1.0
 
 
 def _door_and_hand(frames: int = 50, rest: int = 15, size=(160, 120)):

@@ -14,7 +14,10 @@ Per frame where the hand is visible (truth ``hand_area_px`` > 0), with the hand 
 - within one hand size: found and its centroid within s of the rendered hand's centre (``hand_px``);
 - on the face: found, farther than s from the hand and within half a face width of the face's centre
   (face width from ``face_area_px``, the face ellipse's 0.15 x 0.22 m);
-- face known: the tracker has found the face (any frame, visible hand or not).
+- face known: the tracker has found the face (any frame, visible hand or not);
+- moving: the rendered hand moves by more than half a hand size within half a second either side of the
+  frame (the rest of the visible frames are rest frames: the hand hanging at the start of most realistic
+  takes, which the causal tracker lets go of by design, as on the real clips' rest frames).
 """
 
 from __future__ import annotations
@@ -39,6 +42,8 @@ class TrackFigures:
         within_one: share with the track within one hand size of the rendered hand.
         on_face: how many of them the track sits on the face.
         face_known: share of all frames on which the tracker knows the face.
+        moving: how many of the visible frames the hand moves on.
+        moving_within_one: share of those with the track within one hand size.
     """
 
     takes: int
@@ -47,21 +52,26 @@ class TrackFigures:
     within_one: float
     on_face: int
     face_known: float
+    moving: int = 0
+    moving_within_one: float = float("nan")
 
     def to_json(self) -> dict:
         return dict(takes=self.takes, frames=self.frames, found=self.found, within_one=self.within_one,
-                    on_face=self.on_face, face_known=self.face_known)
+                    on_face=self.on_face, face_known=self.face_known, moving=self.moving,
+                    moving_within_one=self.moving_within_one)
 
 
 @dataclass(frozen=True)
 class TakeTrack:
-    """Per frame of one take: found, within one hand size, on the face, hand visible, face known (T bool each)."""
+    """Per frame of one take: found, within one hand size, on the face, hand visible, face known, hand moving
+    (T bool each)."""
 
     found: np.ndarray
     within_one: np.ndarray
     on_face: np.ndarray
     visible: np.ndarray
     face_known: np.ndarray
+    moving: np.ndarray
 
 
 def track_take(frames: np.ndarray, truth: dict, seed: int = 0) -> TakeTrack:
@@ -87,12 +97,13 @@ def track_take(frames: np.ndarray, truth: dict, seed: int = 0) -> TakeTrack:
             if obs.found:
                 centroid[k] = obs.centroid if view.identity else view.point_to_input(obs.centroid)
             face_known[k] = state.face is not None
-    return compare(found, centroid, face_known, truth)
+    return compare(found, centroid, face_known, truth, float(truth["fps"]) if "fps" in truth else 30.0)
 
 
-def compare(found: np.ndarray, centroid: np.ndarray, face_known: np.ndarray, truth: dict) -> TakeTrack:
+def compare(found: np.ndarray, centroid: np.ndarray, face_known: np.ndarray, truth: dict,
+            fps: float = 30.0) -> TakeTrack:
     """A track (found (T,), centroid (T, 2) in the image frame, input px; face_known (T,)) against a take's
-    truth arrays (hand_px, hand_area_px, face_px, face_area_px), by the rules of the module doc."""
+    truth arrays (hand_px, hand_area_px, face_px, face_area_px) at ``fps``, by the rules of the module doc."""
     found = np.asarray(found, bool)
     centroid = np.asarray(centroid, float)
     area = np.asarray(truth["hand_area_px"], float)
@@ -103,7 +114,13 @@ def compare(found: np.ndarray, centroid: np.ndarray, face_known: np.ndarray, tru
     face_width = np.sqrt(np.asarray(truth["face_area_px"], float) / _FACE_AREA_PER_WIDTH2)
     face_distance = np.hypot(*(centroid - np.asarray(truth["face_px"], float)).T)
     on_face = found & visible & ~within & (face_distance <= 0.5 * face_width)
-    return TakeTrack(found & visible, within, on_face, visible, np.asarray(face_known, bool))
+    hand = np.asarray(truth["hand_px"], float)
+    half = max(int(round(0.5 * fps)), 1)
+    moving = np.zeros(len(hand), bool)
+    for k in range(len(hand)):
+        window = hand[max(k - half, 0):k + half + 1]
+        moving[k] = np.hypot(*(window - hand[k]).T).max() > 0.5 * size[k]
+    return TakeTrack(found & visible, within, on_face, visible, np.asarray(face_known, bool), moving & visible)
 
 
 def figures(tracks: list[TakeTrack]) -> TrackFigures:
@@ -114,10 +131,12 @@ def figures(tracks: list[TakeTrack]) -> TrackFigures:
     def share(count: int, total: int) -> float:
         return count / total if total else float("nan")
 
+    moving = sum(int(t.moving.sum()) for t in tracks)
     return TrackFigures(len(tracks), visible, share(sum(int(t.found.sum()) for t in tracks), visible),
                         share(sum(int(t.within_one.sum()) for t in tracks), visible),
                         sum(int(t.on_face.sum()) for t in tracks),
-                        share(sum(int(t.face_known.sum()) for t in tracks), frames))
+                        share(sum(int(t.face_known.sum()) for t in tracks), frames), moving,
+                        share(sum(int((t.within_one & t.moving).sum()) for t in tracks), moving))
 
 
 def measure_dataset(dataset_dir: os.PathLike | str, take_ids: list[str] | None = None,

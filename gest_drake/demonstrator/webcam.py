@@ -49,8 +49,8 @@ DISTANCE_M = (1.5, 4.0)
 # tracker runs uncalibrated, with no face to leave out and no arm to find the hand at the end of (within one
 # hand size of the hand on 13% of those frames, 49% with the face). The shared real clips' farthest faces
 # (3 m) are ~15 px wide and always found. So a 320 x 180 take drawn beyond ~2.7 m (2.3-3.2 by its field of
-# view and the person's size) is filmed from there; 640 x 480 ones keep the whole 1.5-4 m, 160 x 120 ones
-# are all filmed from 1.5 m.
+# view and the person's size) is filmed from there; 640 x 480 ones keep the whole 1.5-4 m; 160 x 120 ones,
+# whose faces are under MIN_FACE_PX even at 1.5 m, keep the distance drawn.
 MIN_FACE_PX = 16.0
 FACE_WIDTH_M = 0.15
 FOV_Y_DEG = (38.0, 50.0)  # of a 4:3 frame; 0.8 of it for a wider one
@@ -350,6 +350,15 @@ def _mesh(name: str, sx: float, sy: float, sz: float) -> str:
     return f"<mesh><uri>{_MESH}{name}.obj</uri><scale>{sx:.6g} {sy:.6g} {sz:.6g}</scale></mesh>"
 
 
+# The realistic person's head (face ellipsoid and hair) and right hand, relative to the model's. In the shared
+# real clips the resting hand hangs 3.8 face-box heights below the face's centre (median of 72 annotated
+# frames; quartiles 3.5-4.4) and the tracked hand is 0.77 face widths; the model's proportions, true to an
+# adult in metres, gave 5.1 and 0.67 in its renders, so its hand hung beyond the tracker's reach (3.5 face
+# heights from the shoulder) and the face was a smaller target for the cascade. 1.25 and 1.2 bring the
+# renders to ~4.1 and ~0.64.
+HEAD_SCALE = 1.25
+HAND_SCALE = 1.2
+
 # Radii of the bare forearm's parts relative to the sleeved model's (short sleeves).
 _BARE_FOREARM = {"right_forearm": 0.8, "right_forearm_cap1": 0.875, "right_forearm_cap2": 0.75}
 
@@ -376,11 +385,21 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
     _, box = visuals["shirt_torso"]
     box.find("geometry").clear()
     box.find("geometry").append(ET.fromstring(_mesh("cylinder", 0.18 * b, 0.105 * b, 0.58 * b)))
+    # The head HEAD_SCALE times the model's, its chin where it was (see HEAD_SCALE).
+    k = HEAD_SCALE
+    face_z = (1.62 - 0.11 + 0.11 * k) * b
     _, hair = visuals["hair_head"]
     recolour(hair, realism.hair_rgb)
-    hair.find("pose").text = f"0 {0.025 * b:.6g} {1.675 * b:.6g} 0 0 0"  # on top of the head, not only behind
+    hair.find("pose").text = f"0 {0.025 * k * b:.6g} {face_z + 0.055 * k * b:.6g} 0 0 0"  # on top, not only behind
     hair.find("geometry").clear()
-    hair.find("geometry").append(ET.fromstring(_mesh("sphere", 0.082 * b, 0.092 * b, 0.085 * b)))
+    hair.find("geometry").append(ET.fromstring(_mesh("sphere", 0.082 * k * b, 0.092 * k * b, 0.085 * k * b)))
+    for frame in model.findall("frame"):
+        if frame.get("name") == "face_center":
+            frame.find("pose").text = f"0 0 {face_z:.6g} 0 0 0"
+        elif frame.get("name") == "hand_center":  # the open hand's centre, HAND_SCALE times farther out
+            values = [float(v) for v in frame.find("pose").text.split()]
+            values[2] *= HAND_SCALE
+            frame.find("pose").text = " ".join(f"{v:.6g}" for v in values)
     recolour(visuals["trousers_hips"][1], realism.trousers_rgb)
     for sign in (-1, 1):
         torso.append(_visual(f"trousers_leg_{'left' if sign > 0 else 'right'}", (sign * 0.09 * b, 0, 0.435 * b, 0, 0, 0),
@@ -392,7 +411,8 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
     # skin colour; models/meshes/make_face_mesh.py), so that OpenCV's frontal-face cascades find it. The
     # texture is for the cameras only: an illustration role would ignore it (and Drake warns about it).
     _, face = visuals["skin_face"]
-    scale = face.find("geometry/mesh/scale").text
+    scale = " ".join(f"{float(v) * k:.6g}" for v in face.find("geometry/mesh/scale").text.split())
+    face.find("pose").text = f"0 0 {face_z:.6g} 0 0 0"
     face.find("geometry").clear()
     face.find("geometry").append(ET.fromstring(f"<mesh><uri>{_MESH}face.obj</uri><scale>{scale}</scale></mesh>"))
     ET.SubElement(face.find("material"), f"{{{DRAKE_NS}}}diffuse_map").text = f"{_MESH}face.png"
@@ -401,7 +421,8 @@ def realistic_body_sdf(base_sdf: str, realism: Realism, body_scale: float, arm_s
     _, hand = visuals["hand"]
     hand.find("pose").text = "0 0 0 0 0 0"
     hand.find("geometry").clear()
-    hand.find("geometry").append(ET.fromstring(_mesh("hand_open", hand_scale, hand_scale, hand_scale)))
+    h = hand_scale * HAND_SCALE
+    hand.find("geometry").append(ET.fromstring(_mesh("hand_open", h, h, h)))
     _, left_hand = visuals["skin_left_hand"]
     left_hand.find("geometry").clear()
     left_hand.find("geometry").append(ET.fromstring(_mesh("hand_open", b, b, b)))
@@ -460,9 +481,11 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     b = spec.body_scale
     distance = float(rng.uniform(*DISTANCE_M))
     fov_y = float(rng.uniform(*FOV_Y_DEG)) * (0.8 if width / height > 1.5 else 1.0)
-    # no farther than where the face is MIN_FACE_PX wide (a take drawn nearer keeps its distance)
-    farthest = FACE_WIDTH_M * b * height / 2 / np.tan(np.deg2rad(fov_y) / 2) / MIN_FACE_PX
-    distance = min(distance, max(farthest, DISTANCE_M[0]))
+    # no farther than where the face is MIN_FACE_PX wide (a take drawn nearer keeps its distance; so does one
+    # whose frame is too small for such a face at any distance: 160 x 120)
+    farthest = FACE_WIDTH_M * HEAD_SCALE * b * height / 2 / np.tan(np.deg2rad(fov_y) / 2) / MIN_FACE_PX
+    if farthest >= DISTANCE_M[0]:
+        distance = min(distance, farthest)
     half_h = distance * np.tan(np.deg2rad(fov_y) / 2)
     half_w = half_h * width / height
     # The region the arm works in (x: the right arm reaches to -0.75 m; z: the hand hanging at rest to the
