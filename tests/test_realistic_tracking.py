@@ -121,8 +121,8 @@ def _door_and_hand(frames: int = 50, rest: int = 15, size=(160, 120)):
 @pytest.mark.parametrize("rescue", [True, False])
 def test_a_still_skin_coloured_door_does_not_hide_a_moving_hand(rescue):
     # The fittest template fills the door (still pixels count still_weight each) and fails the motion test,
-    # so before still_rescue the hand beside it was never found (realistic take g1_015: 0 of 240 frames; 84%
-    # within one hand size with it).
+    # so without still_rescue (off by default, see HandConfig) the hand beside it is never found (realistic
+    # take g1_015 of W5: 0 of 240 frames; 84% within one hand size with it).
     from dataclasses import replace
 
     from gest_drake.core.face import FaceBox
