@@ -16,7 +16,7 @@ import numpy as np
 from gest_drake.labelled_clips import count_verdicts, k_of_n, leave_one_condition_out, read_labels
 from gest_drake.model import GestureModel
 from gest_drake.observe import observe_videos
-from gest_drake.training import dataset_takes
+from gest_drake.training import dataset_takes, with_track_truth
 
 
 def main() -> None:
@@ -28,7 +28,8 @@ def main() -> None:
     clips = read_labels(Path(args.clips) / "labels.csv")
     observations = observe_videos([clip.file for clip in clips], progress=False)
     train = dataset_takes(args.dataset, "train")
-    train_observations = observe_videos(train.video_paths(), progress=False)
+    # with the truth's track-on-hand share, as `train` fits them (takes tracked off the hand train no classifier)
+    train_observations = with_track_truth(train, observe_videos(train.video_paths(), progress=False))
     model = GestureModel.load(args.model)
     labels = np.array([clip.gesture for clip in clips], int)
     som_seed = int(model.info.get("som", {}).get("seed", 0))

@@ -334,9 +334,8 @@ def _train_other_preset(run: _Run, given, model_dir: Path, train_observations: l
         train_observations = observe_videos(dataset_takes(run.dataset, "train").video_paths(), executor=run.pool,
                                             progress=run.progress, desc="observing training takes",
                                             perception=run.perception)
-    train_model(run.dataset, models_dir / other.name, preset=other.name, seed=run.seed, progress=False,
-                observations=train_observations, perception=run.perception)
-    run.train_observations = train_observations
+    _, run.train_observations = train_model(run.dataset, models_dir / other.name, preset=other.name, seed=run.seed,
+                                            progress=False, observations=train_observations, perception=run.perception)
     run.timings["train_other_preset_s"] = time.perf_counter() - started
     return {given.preset.name: str(model_dir.resolve()), other.name: str((models_dir / other.name).resolve())}
 

@@ -30,7 +30,7 @@ from gest_drake.core.gestures import GESTURES
 from gest_drake.core.grnn import GRNN, select_sigma
 from gest_drake.core.presets import DEFAULT, PRESET_NAMES, Preset, preset_of
 from gest_drake.core.snn import SpikingGrid
-from gest_drake.core.som import SOMClassifier
+from gest_drake.core.som import SOMClassifier, SOMCommittee
 from gest_drake.errors import GestDrakeError, InvalidArgument
 from gest_drake.store import atomic_directory, load_npz, read_json_object, save_npz_atomic, write_json_atomic
 
@@ -42,7 +42,11 @@ FORMAT = "gest-drake-model"
 # paper-preset one (SNN pulse sums only, unchanged) still loads.
 # 4: the default preset's take features per second (rotation, speed; the SNN on its 30 Hz clock) and
 # its classifier trained on the dataset's negatives too; a default-preset folder of version 3 is refused.
-FORMAT_VERSION = 4
+# 5: the default preset's classifier is a committee of SOMs (gest_drake.core.som.SOMCommittee, the preset's
+# som_committee maps; som.npz holds member 0 as before and the other members' maps beside it), and training
+# takes whose track is off the rendered hand (MIN_TRACK_ON_HAND) no longer train it. The take features are
+# unchanged: a version 4 folder still loads and classifies with its one SOM, as when it was trained.
+FORMAT_VERSION = 5
 OLDEST_READABLE_VERSION = 1
 OLDEST_READABLE_DEFAULT_VERSION = 4
 MANIFEST = "manifest.json"
@@ -71,6 +75,18 @@ SOM_REJECT_FACTOR = 2.0
 # hand in 15 of its 60 takes, which all fell on one node). The default dataset's takes are found on >= 73%
 # of their frames, so this leaves them all in.
 MIN_FOUND_SHARE = 0.25
+# A training take whose track is mostly not the hand does not train the classifier either: its take features
+# describe the forearm, the face or the shoulder, yet carry the take's gesture label. A dataset's takes know
+# where the rendered hand is (truth hand_px, hand_area_px): gest_drake.training.with_track_truth stores in
+# each training observation (TRACK_ON_HAND) the share of the frames where the tracker found a hand that lie
+# within one rendered hand size (sqrt of its area in pixels) of the rendered hand's centre, and takes below
+# MIN_TRACK_ON_HAND are left out. Observations without it (a user's clips, observations of videos without
+# truth) are kept. Measured: the papers' 4 x 35 dataset's 48 training takes are all >= 0.63 (47 of them 1.0),
+# so its classifier trains on the same takes as before; on the realistic 320x180 set of 62 training takes
+# 18 gesture takes and 11 negatives are below 0.5 (the track sits on the forearm beside the face, or on the
+# face itself at 3-4 m), 13 of its 22 greeting-to-closer/away... see the README's recognition section.
+MIN_TRACK_ON_HAND = 0.5
+TRACK_ON_HAND = "track_on_hand"
 
 
 @dataclass(frozen=True)
@@ -88,7 +104,7 @@ class GestureRecogniser:
 
     preset: Preset
     snn: SpikingGrid
-    som: SOMClassifier
+    som: SOMClassifier | SOMCommittee
 
     def classify(self, features: np.ndarray) -> Verdict:
         row = np.asarray(features, dtype=float)[None, :]
@@ -96,6 +112,31 @@ class GestureRecogniser:
         node = int(self.som.predict_nodes(row)[0])
         distance = float(self.som.distances(row)[0])
         return Verdict(gesture, node, distance)
+
+
+def track_on_hand_share(observation: dict, hand_px: np.ndarray, hand_area_px: np.ndarray) -> float:
+    """Share of the frames where the tracker found a hand (observation ``found``) whose centroid lies within
+    one hand size, sqrt(hand_area_px) (at least 1 px), of the rendered hand's centre ``hand_px`` (T x 2, the
+    image frame, as the centroid); 0 when it found none (see MIN_TRACK_ON_HAND)."""
+    found = np.asarray(observation["found"], dtype=bool)
+    hand_px = np.asarray(hand_px, dtype=float)
+    hand_area_px = np.asarray(hand_area_px, dtype=float)
+    if hand_px.shape != (len(found), 2) or hand_area_px.shape != (len(found),):
+        raise InvalidArgument("hand_px", f"must give one rendered hand per frame ({len(found)}), not "
+                                         f"{hand_px.shape} and {hand_area_px.shape}")
+    if not found.any():
+        return 0.0
+    error = np.hypot(*(np.asarray(observation["centroid"], dtype=float) - hand_px).T)
+    on_hand = found & (error <= np.sqrt(np.maximum(hand_area_px, 1.0)))
+    return float(on_hand.sum() / found.sum())
+
+
+def trains_classifier(observation: dict) -> bool:
+    """Whether a take (or clip) trains the classifier: its hand found on at least MIN_FOUND_SHARE of its
+    frames and, when the observation knows it (TRACK_ON_HAND), its track on the rendered hand on at least
+    MIN_TRACK_ON_HAND of the frames where a hand was found."""
+    return found_share(observation) >= MIN_FOUND_SHARE and \
+        float(observation.get(TRACK_ON_HAND, 1.0)) >= MIN_TRACK_ON_HAND
 
 
 def observation_hand_state(observation: dict) -> np.ndarray:
@@ -270,26 +311,41 @@ class GestureModel:
             model.info["classifier_left_out"] = dict(
                 reason=f"the tracker found the hand on fewer than {MIN_FOUND_SHARE:.0%} of the take's frames",
                 takes=len(unseen), labels=[int(all_labels[k]) for k in unseen])
+        off_hand = [k for k, o in enumerate(all_observations) if k not in unseen and not trains_classifier(o)]
+        if off_hand:  # likewise
+            model.info["classifier_left_out_off_hand"] = dict(
+                reason=f"the track was within one hand size of the rendered hand on fewer than "
+                       f"{MIN_TRACK_ON_HAND:.0%} of the frames where a hand was found",
+                takes=len(off_hand), labels=[int(all_labels[k]) for k in off_hand])
+        if preset.som_committee > 1:
+            model.info["som"]["committee"] = int(preset.som_committee)
         return model
 
     def fit_classifier(self, observations: list[dict], labels: list[int], seed: int = 0,
                        clip_observations: list[dict] = (), clip_labels: list[int] = ()) -> SOMClassifier:
         """The SOM classifier fitted on the take features of ``observations`` (gestures ``labels``) and of
-        a user's clips (labels 1-4, 0 for none of the four), with this model's SNN (see :meth:`fit`); a
-        take or clip whose hand was found on fewer than MIN_FOUND_SHARE of its frames is left out."""
+        a user's clips (labels 1-4, 0 for none of the four), with this model's SNN (see :meth:`fit`): a
+        committee of the preset's som_committee SOMs of ``seed`` (one SOMClassifier of ``seed`` for 1); a
+        take or clip whose hand was found on fewer than MIN_FOUND_SHARE of its frames, or whose track was
+        mostly off the rendered hand (:func:`trains_classifier`), is left out."""
         if len(clip_observations) != len(clip_labels):
             raise InvalidArgument("clip_labels", "must give one label per clip observation")
         samples = list(observations) + list(clip_observations)
         take_labels = np.concatenate([np.asarray(labels, int), np.asarray(clip_labels, int)])
-        kept = [k for k, o in enumerate(samples) if found_share(o) >= MIN_FOUND_SHARE]
+        kept = [k for k, o in enumerate(samples) if trains_classifier(o)]
         if not np.any(take_labels[kept] > 0):
             raise InvalidArgument("dataset", f"has no gesture take whose hand the tracker found on at least "
-                                             f"{MIN_FOUND_SHARE:.0%} of its frames: nothing to train the classifier on")
+                                             f"{MIN_FOUND_SHARE:.0%} of its frames (and, where the dataset's truth "
+                                             f"says, on the rendered hand on at least {MIN_TRACK_ON_HAND:.0%} of "
+                                             "those): nothing to train the classifier on")
         F = np.stack([self.take_features(samples[k]) for k in kept])
         take_labels = take_labels[kept]
         side = som_side(len(F))
-        return SOMClassifier(rows=side, cols=side, seed=seed, reject_factor=SOM_REJECT_FACTOR,
-                             feature_weights=take_feature_weights(self.preset)).fit(F, take_labels)
+        som = dict(rows=side, cols=side, reject_factor=SOM_REJECT_FACTOR,
+                   feature_weights=take_feature_weights(self.preset))
+        if self.preset.som_committee > 1:
+            return SOMCommittee(members=self.preset.som_committee, seed=seed, **som).fit(F, take_labels)
+        return SOMClassifier(seed=seed, **som).fit(F, take_labels)
 
     def with_clips(self, observations: list[dict], labels: list[int], clip_observations: list[dict],
                    clip_labels: list[int], seed: int = 0) -> "GestureModel":
@@ -408,7 +464,25 @@ def grnn_from_arrays(arrays: dict) -> GRNN:
     return grnn.restore(arrays["X"], arrays["Y"], arrays["mean"], arrays["scale"])
 
 
-def som_arrays(som: SOMClassifier) -> dict:
+# A committee's other members, stored beside member 0's map in som.npz (same standardisation and classes).
+_MEMBER_ARRAYS = ("weights", "node_labels", "node_labelled", "node_counts", "threshold")
+
+
+def som_arrays(som: SOMClassifier | SOMCommittee) -> dict:
+    """The arrays of som.npz: one SOMClassifier's map; for a committee, member 0's map under the same names
+    and the other members' stacked as ``member_<name>`` (``member_seeds``: every member's seed)."""
+    if isinstance(som, SOMCommittee):
+        arrays = _one_som_arrays(som.members_[0])
+        others = [_one_som_arrays(member) for member in som.members_[1:]]
+        arrays["member_seeds"] = np.array(som.member_seeds(), dtype=np.int64)
+        arrays["committee_seed"] = np.int64(som.seed)
+        for name in _MEMBER_ARRAYS:
+            arrays[f"member_{name}"] = np.stack([other[name] for other in others])
+        return arrays
+    return _one_som_arrays(som)
+
+
+def _one_som_arrays(som: SOMClassifier) -> dict:
     return dict(weights=som.som_.weights_, mean=som.mean_, scale=som.scale_, classes=som.classes_,
                 node_labels=som.node_labels_, node_labelled=som.node_labelled_, node_counts=som.node_counts_,
                 threshold=np.float64(som.threshold_),
@@ -416,7 +490,35 @@ def som_arrays(som: SOMClassifier) -> dict:
                                 som.reject_quantile, som.reject_factor, som.seed], dtype=float))
 
 
-def som_from_arrays(arrays: dict, path: Path) -> SOMClassifier:
+def som_from_arrays(arrays: dict, path: Path) -> SOMClassifier | SOMCommittee:
+    """A fitted SOMClassifier (or SOMCommittee, when som.npz holds members) rebuilt from :func:`som_arrays`
+    (no refitting: the stored maps themselves)."""
+    first = _one_som_from_arrays(arrays, path)
+    if "member_seeds" not in arrays:
+        return first
+    seeds = _array(arrays, "member_seeds", path)
+    if seeds.ndim != 1 or len(seeds) < 2 or int(seeds[0]) != first.seed:
+        raise GestDrakeError(f"{path}: member_seeds {seeds.tolist()} do not start with the map's seed {first.seed}")
+    stacked = {name: _array(arrays, f"member_{name}", path) for name in _MEMBER_ARRAYS}
+    if any(len(value) != len(seeds) - 1 for value in stacked.values()):
+        raise GestDrakeError(f"{path}: the committee's member arrays do not hold {len(seeds) - 1} members")
+    members = [first]
+    for m, seed in enumerate(seeds[1:].tolist()):
+        hyper = _array(arrays, "hyper", path, (8,)).copy()
+        hyper[7] = seed
+        members.append(_one_som_from_arrays(dict(arrays, hyper=hyper, **{name: value[m] for name, value in
+                                                                           stacked.items()}), path))
+    committee = SOMCommittee(members=len(seeds), seed=int(_array(arrays, "committee_seed", path, ())))
+    if committee.member_seeds() != seeds.tolist():
+        raise GestDrakeError(f"{path}: member_seeds {seeds.tolist()} are not those of committee seed {committee.seed}")
+    committee.som_kwargs = dict(rows=first.rows, cols=first.cols, sigma=first.sigma, learning_rate=first.learning_rate,
+                                num_iteration=first.num_iteration, reject_quantile=first.reject_quantile,
+                                reject_factor=first.reject_factor)
+    committee.members_ = members
+    return committee
+
+
+def _one_som_from_arrays(arrays: dict, path: Path) -> SOMClassifier:
     """A fitted SOMClassifier rebuilt from :func:`som_arrays` (no refitting: the stored map itself)."""
     from gest_drake.core.som import SOM
 

@@ -40,6 +40,26 @@ class DatasetTakes:
         return [load_npz(self.dataset / entry["truth"])["joint_angles"] for entry in self.entries]
 
 
+def with_track_truth(takes: DatasetTakes, observations: list[dict]) -> list[dict]:
+    """The training takes' observations, each a shallow copy with gest_drake.model.TRACK_ON_HAND: the share of
+    the frames where the tracker found a hand that lie within one rendered hand size of the rendered hand
+    (the take's truth hand_px and hand_area_px; gest_drake.model.track_on_hand_share). A take whose
+    truth lacks those is left as it is (it trains the classifier, as before). The classifier leaves out
+    takes whose track is mostly off the hand (gest_drake.model.MIN_TRACK_ON_HAND)."""
+    from gest_drake.model import TRACK_ON_HAND, track_on_hand_share
+    from gest_drake.store import load_npz
+
+    out = []
+    for entry, observation in zip(takes.entries, observations, strict=True):
+        truth = load_npz(takes.dataset / entry["truth"])
+        observation = dict(observation)
+        if "hand_px" in truth and "hand_area_px" in truth and len(truth["hand_px"]) == len(observation["found"]):
+            observation[TRACK_ON_HAND] = np.float64(track_on_hand_share(observation, truth["hand_px"],
+                                                                        truth["hand_area_px"]))
+        out.append(observation)
+    return out
+
+
 def check_take_lengths(takes: DatasetTakes, observations: list[dict], joint_angles: list[np.ndarray]) -> None:
     """Refuses a take whose video and truth disagree on its number of frames (a truncated or replaced
     video), naming the take and both files.
@@ -118,7 +138,7 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
             (gest_drake.cluster; the result does not depend on it).
 
     Returns:
-        (model, observations of the training takes).
+        (model, observations of the training takes, with the truth's TRACK_ON_HAND: :func:`with_track_truth`).
     """
     from gest_drake.model import GestureModel
     from gest_drake.observe import observe_videos
@@ -158,6 +178,7 @@ def train_model(dataset: os.PathLike | str, out_dir: os.PathLike | str | None = 
         info["videos"] = dict(labels=str(Path(videos).resolve()), clips=[clip.to_json() for clip in clips])
     joint_angles = takes.joint_angles()
     check_take_lengths(takes, observations, joint_angles)
+    observations = with_track_truth(takes, observations)
     model = GestureModel.fit(observations, joint_angles, takes.labels, preset=preset, seed=seed, info=info,
                              clip_observations=clip_observations or [], clip_labels=[clip.gesture for clip in clips])
     if out_dir is not None:

@@ -201,3 +201,39 @@ def test_takes_without_a_tracked_hand_do_not_train_the_classifier(small_dataset)
     assert "classifier_left_out" not in plain.info  # the default dataset's model manifest is unchanged
     with pytest.raises(InvalidArgument, match="25%"):
         plain.fit_classifier([lost], [train.labels[1]])
+
+
+def test_takes_tracked_off_the_rendered_hand_do_not_train_the_classifier(small_dataset):
+    """A training take whose track lies mostly off the rendered hand (the forearm, the face: realistic takes)
+    does not train the SOM (MIN_TRACK_ON_HAND of the found frames, from the dataset's truth); the papers'
+    demonstrator's takes are tracked on the hand, so they all still train it and the manifest says nothing."""
+    from gest_drake.model import MIN_TRACK_ON_HAND, TRACK_ON_HAND, track_on_hand_share
+    from gest_drake.store import load_npz
+    from gest_drake.training import train_model
+
+    # hand-derived: found on 3 of 4 frames, hand size sqrt(16) = 4 px; errors 0, 3 (within), 10 (off)
+    toy = dict(found=np.array([1, 1, 1, 0], bool), centroid=np.array([[0, 0], [3, 0], [10, 0], [0, 0]], float))
+    assert track_on_hand_share(toy, np.zeros((4, 2)), np.full(4, 16.0)) == pytest.approx(2 / 3)
+    assert track_on_hand_share(dict(toy, found=np.zeros(4, bool)), np.zeros((4, 2)), np.full(4, 16.0)) == 0.0
+    with pytest.raises(InvalidArgument):
+        track_on_hand_share(toy, np.zeros((3, 2)), np.full(4, 16.0))
+
+    plain, observations = train_model(small_dataset, None, progress=False)
+    train = dataset_takes(small_dataset, "train")
+    assert all(o[TRACK_ON_HAND] >= MIN_TRACK_ON_HAND for o in observations)
+    assert "classifier_left_out_off_hand" not in plain.info
+    # the same take with its track moved 3 hand sizes away from the rendered hand (a forearm's track)
+    truth = load_npz(small_dataset / train.entries[1]["truth"])
+    size = float(np.sqrt(np.median(truth["hand_area_px"])))
+    moved = dict(observations[1], centroid=np.asarray(observations[1]["centroid"]) + [0.0, -3.0 * size])
+    moved[TRACK_ON_HAND] = track_on_hand_share(moved, truth["hand_px"], truth["hand_area_px"])
+    assert moved[TRACK_ON_HAND] < MIN_TRACK_ON_HAND
+    angles = train.joint_angles()
+    model = GestureModel.fit(observations + [moved], angles + [angles[1]], train.labels + [train.labels[1]], seed=0)
+    assert model.recogniser.som.node_counts_.sum() == len(observations)
+    assert model.info["classifier_left_out_off_hand"]["takes"] == 1
+    assert model.info["classifier_left_out_off_hand"]["labels"] == [train.labels[1]]
+    # without the truth's share (a user's clip) the same observation trains it
+    unknown = {k: v for k, v in moved.items() if k != TRACK_ON_HAND}
+    model = GestureModel.fit(observations + [unknown], angles + [angles[1]], train.labels + [train.labels[1]], seed=0)
+    assert model.recogniser.som.node_counts_.sum() == len(observations) + 1

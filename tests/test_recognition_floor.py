@@ -49,6 +49,7 @@ LOCO_FLOOR = dict(recognised=7, unidentified=11)
 def _stored_realistic_takes():
     """The observations, joint angles and labels of the realistic dataset's training takes stored in
     tests/data (tests/data/make_realistic_observations.py): no rendering in the test."""
+    from gest_drake.model import TRACK_ON_HAND
     from gest_drake.store import load_npz
 
     data = load_npz(REALISTIC_TRAIN)
@@ -59,6 +60,7 @@ def _stored_realistic_takes():
         observation = {key: data[key][a:b].astype(float) for key in
                        ("centroid", "area", "theta", "histogram", "direction", "body")}
         observation.update(found=data["found"][a:b], fps=float(data["fps"][k]), image_size=data["image_size"][k])
+        observation[TRACK_ON_HAND] = float(data["track_on_hand"][k])  # from the dataset's truth, as `train` has it
         observations.append(observation)
         joint_angles.append(data["joint_angles"][a:b].astype(float))
     return observations, joint_angles, data["labels"].astype(int).tolist()

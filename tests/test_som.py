@@ -158,3 +158,52 @@ def test_bad_input_raises_invalid_argument(make):
     X, y = rng.normal(size=(20, 5)), np.repeat([1, 2], 10)
     with pytest.raises(InvalidArgument):
         make(X, y)
+
+
+def test_committee_members_are_the_single_soms_of_their_seeds_and_vote(clusters):
+    """SOMCommittee: member m is exactly SOMClassifier(seed = seed * members + m) on the same samples, and
+    the verdict is the label most members name (counted here by hand), the smallest on ties."""
+    from collections import Counter
+
+    from gest_drake.core.som import SOMCommittee
+
+    _, (train_x, train_y), (test_x, _), centres = clusters
+    rng = np.random.default_rng(3)
+    # overlapping clusters, so that the members disagree on some samples
+    x = train_x * 0.25 + rng.normal(size=train_x.shape) * 2.0
+    committee = SOMCommittee(members=5, seed=2, rows=3, cols=3, num_iteration=600).fit(x, train_y)
+    assert committee.member_seeds() == [10, 11, 12, 13, 14]
+    for member, seed in zip(committee.members_, committee.member_seeds()):
+        single = SOMClassifier(rows=3, cols=3, num_iteration=600, seed=seed).fit(x, train_y)
+        np.testing.assert_array_equal(member.som_.weights, single.som_.weights)
+    probe = np.vstack([x, test_x * 0.25, centres.mean(axis=0)[None] + 60.0])
+    votes = np.stack([member.predict(probe) for member in committee.members_])
+    expected = []
+    for column in votes.T:
+        counts = Counter(column.tolist())
+        best = max(counts.values())
+        expected.append(min(label for label, n in counts.items() if n == best))
+    predicted = committee.predict(probe)
+    np.testing.assert_array_equal(predicted, expected)
+    assert predicted[-1] == UNIDENTIFIED  # far from everything: every member rejects it
+    assert (votes != votes[0]).any(), "the members never disagree: the vote is not tested"
+    # node, distance and the map's attributes are member 0's
+    np.testing.assert_array_equal(committee.predict_nodes(probe), committee.members_[0].predict_nodes(probe))
+    np.testing.assert_array_equal(committee.distances(probe), committee.members_[0].distances(probe))
+    assert committee.threshold_ == committee.members_[0].threshold_ and committee.rows == 3
+
+
+def test_committee_ties_between_a_gesture_and_unidentified_stay_unidentified():
+    from gest_drake.core.som import SOMCommittee
+
+    rng = np.random.default_rng(1)
+    x, y = rng.normal(size=(40, 4)), np.repeat([1, 2], 20)
+    committee = SOMCommittee(members=2, seed=0, rows=2, cols=2, num_iteration=100).fit(x, y)
+    first, second = committee.members_
+    second.threshold_ = -1.0  # member 1 rejects everything; member 0 names a gesture: a 1-1 tie
+    assert (committee.predict(x) == UNIDENTIFIED).all()
+    assert (first.predict(x) > 0).all()
+    with pytest.raises(InvalidArgument):
+        SOMCommittee(members=0).fit(x, y)
+    with pytest.raises(InvalidArgument):
+        SOMCommittee(members=3).predict(x)

@@ -29,6 +29,8 @@ class Preset:
         visuomotor_smoothing: factor a of the moving average of the GRNN's joint angles (1: none).
         snn_clock_hz: steps per second of the SNN's own clock (gest_drake.core.snn: the same motion at any
             frame rate gives the same pulses), or None for one step per video frame (seed 001).
+        som_committee: number of SOMs of the gesture classifier, each from its own seed, that vote
+            (gest_drake.core.som.SOMCommittee); 1: one SOM (seed 001).
     """
 
     name: str
@@ -38,6 +40,7 @@ class Preset:
     gesture_grnns: bool
     visuomotor_smoothing: float
     snn_clock_hz: float | None = None
+    som_committee: int = 1
 
     def __str__(self) -> str:
         return self.name
@@ -68,7 +71,9 @@ DEFAULT = Preset("default", "the papers' features plus motion, position, size, p
                  # a = 0.3, a 3-frame time constant at 30 fps: on 20 validation takes of the default
                  # dataset it raised the visuo-motor indicator mean from 60 to 82 (0.5: 75, 0.2: 83,
                  # at the price of more lag)
-                 visuomotor_smoothing=0.3, snn_clock_hz=CLOCK_HZ)
+                 visuomotor_smoothing=0.3, snn_clock_hz=CLOCK_HZ,
+                 # SOM_COMMITTEE_NOTE
+                 som_committee=15)
 PAPER = Preset("paper", "Eq. 4 histogram, GRNN sigma 1 and the SOM on the SNN pulse sums, as in the papers",
                paper_features=True, grnn_sigma=1.0,  # seed 000 sec. 2.2.3: "a smoothing factor of 1"
                gesture_grnns=False, visuomotor_smoothing=1.0)  # the raw per-frame output (seed 000)

@@ -333,3 +333,77 @@ class SOMClassifier:
         labels = self.node_labels_[np.argmin(node_distances, axis=1)]
         far = node_distances[:, self.node_labelled_].min(axis=1) > self.threshold_
         return np.where(far, UNIDENTIFIED, labels)
+
+
+class SOMCommittee:
+    """A committee of :class:`SOMClassifier` maps fitted on the same samples, each from its own seed, that
+    votes: the verdict no longer hangs on one map's random initialisation and sample order (ours; seed 001
+    uses one SOM).
+
+    Member m (0-based) has the seed ``seed * members + m``, so the committee of seed s holds other maps
+    than the committee of seed s + 1, and member 0 of seed 0 is the single SOM of seed 0. Every member sees
+    the same standardised features (the same mean, scale and weights) and sets its own rejection threshold.
+
+    - :meth:`predict`: each member names a label (its node's, or 0 beyond its threshold); the committee
+      answers the label named most often, the smallest label on ties, so a tie between a gesture and
+      "unidentified" stays unidentified.
+    - The node (:meth:`predict_nodes`, the knowledge database's key), :meth:`distances` and the map's
+      attributes (``rows``, ``cols``, ``node_labels_``, ``threshold_``, ...) are member 0's: one map names the
+      nodes, as with a single SOM.
+
+    Args:
+        members: number of maps (>= 1; 1 is one SOMClassifier of ``seed``).
+        seed: the committee's seed (see above).
+        **som: the other SOMClassifier arguments (rows, cols, sigma, ..., feature_weights), the same for
+            every member.
+
+    Attributes:
+        members_: the fitted SOMClassifier of each member.
+    """
+
+    def __init__(self, members: int = 7, seed: int = 0, **som):
+        self.members = members
+        self.seed = seed
+        self.som_kwargs = som
+
+    def member_seeds(self) -> list[int]:
+        """The seed of each member: ``seed * members + m``."""
+        members = _check_int("members", self.members, 1)
+        seed = _check_int("seed", self.seed, 0)
+        return [seed * members + m for m in range(members)]
+
+    def fit(self, X, labels) -> "SOMCommittee":
+        """Fits every member on the same samples (SOMClassifier.fit's arguments)."""
+        self.members_ = [SOMClassifier(seed=seed, **self.som_kwargs).fit(X, labels) for seed in self.member_seeds()]
+        return self
+
+    def _first(self) -> SOMClassifier:
+        if not hasattr(self, "members_"):
+            raise InvalidArgument("X", "cannot be classified before fit() was called")
+        return self.members_[0]
+
+    def __getattr__(self, name: str):
+        # The map's attributes (rows, cols, node_labels_, threshold_, som_, mean_, ...) are member 0's.
+        if name.startswith("__") or name in ("members_", "members", "seed", "som_kwargs"):
+            raise AttributeError(name)
+        return getattr(self._first(), name)
+
+    def votes(self, X) -> np.ndarray:
+        """(members, n) the label each member names for each sample (0: unidentified)."""
+        self._first()
+        return np.stack([member.predict(X) for member in self.members_])
+
+    def predict(self, X) -> np.ndarray:
+        """(n,) the label named by most members (ties: the smallest label; 0 is unidentified)."""
+        votes = self.votes(X)
+        labels = np.union1d(self.members_[0].classes_, [UNIDENTIFIED])
+        counts = (votes[:, :, None] == labels[None, None, :]).sum(axis=0)  # (n, labels)
+        return labels[np.argmax(counts, axis=1)]  # argmax: the first (smallest) label on ties
+
+    def predict_nodes(self, X) -> np.ndarray:
+        """(n,) member 0's best-matching unit of each sample (SOMClassifier.predict_nodes)."""
+        return self._first().predict_nodes(X)
+
+    def distances(self, X) -> np.ndarray:
+        """(n,) member 0's distance to its nearest labelled node (SOMClassifier.distances)."""
+        return self._first().distances(X)

@@ -7,7 +7,9 @@ model on to recognise the shared real clips without rendering anything.
 
 Per frame, concatenated over the takes in manifest order (``offsets``: where each take starts): found,
 centroid, area, theta, histogram, direction, body (the perception chain's outputs, float32) and the truth's
-joint angles; per take: label (1-4, 0 for a negative), fps, image size and the take's id.
+joint angles; per take: label (1-4, 0 for a negative), fps, image size, the take's id and track_on_hand (the share
+of the frames where the tracker found a hand that lie within one rendered hand size of the rendered hand:
+gest_drake.training.with_track_truth, what `gest-drake train` gives the classifier).
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ PER_FRAME = ("centroid", "area", "theta", "histogram", "direction", "body")
 def main(dataset: str, out: str, cache: str | None = None) -> None:
     from gest_drake.observe import observe_videos
     from gest_drake.store import load_npz, save_npz_atomic
-    from gest_drake.training import dataset_perception, dataset_takes
+    from gest_drake.model import TRACK_ON_HAND
+    from gest_drake.training import dataset_perception, dataset_takes, with_track_truth
 
     takes = dataset_takes(dataset, "train")
     if cache:  # observations saved earlier (one CACHE/<take id>.npz per take, as observe_videos returned them)
@@ -31,12 +34,14 @@ def main(dataset: str, out: str, cache: str | None = None) -> None:
     else:
         observations = observe_videos(takes.video_paths(), jobs=2, perception=dataset_perception(dataset))
     joint_angles = takes.joint_angles()
+    observations = with_track_truth(takes, observations)
     lengths = [len(o["found"]) for o in observations]
     arrays = dict(
         offsets=np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
         labels=np.asarray(takes.labels, np.int64), ids=np.asarray(takes.ids),
         fps=np.asarray([float(o["fps"]) for o in observations]),
         image_size=np.asarray([o["image_size"] for o in observations], np.int64),
+        track_on_hand=np.asarray([float(o[TRACK_ON_HAND]) for o in observations]),
         found=np.concatenate([np.asarray(o["found"], bool) for o in observations]),
         joint_angles=np.concatenate(joint_angles).astype(np.float32))
     for key in PER_FRAME:
