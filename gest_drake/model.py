@@ -44,8 +44,10 @@ FORMAT = "gest-drake-model"
 # its classifier trained on the dataset's negatives too; a default-preset folder of version 3 is refused.
 # 5: the default preset's classifier is a committee of SOMs (gest_drake.core.som.SOMCommittee, the preset's
 # som_committee maps; som.npz holds member 0 as before and the other members' maps beside it), and training
-# takes whose track is off the rendered hand (MIN_TRACK_ON_HAND) no longer train it. The take features are
-# unchanged: a version 4 folder still loads and classifies with its one SOM, as when it was trained.
+# takes whose track is off the rendered hand (MIN_TRACK_ON_HAND) no longer train it, and the SOM's feature
+# weights changed (gest_drake.core.features._GROUP_WEIGHTS: pulse sums half, rotation twice). The take
+# features themselves are unchanged and a SOM stores its own scaling: a version 4 folder still loads and
+# classifies with its one SOM, as when it was trained.
 FORMAT_VERSION = 5
 OLDEST_READABLE_VERSION = 1
 OLDEST_READABLE_DEFAULT_VERSION = 4
@@ -82,9 +84,12 @@ MIN_FOUND_SHARE = 0.25
 # within one rendered hand size (sqrt of its area in pixels) of the rendered hand's centre, and takes below
 # MIN_TRACK_ON_HAND are left out. Observations without it (a user's clips, observations of videos without
 # truth) are kept. Measured: the papers' 4 x 35 dataset's 48 training takes are all >= 0.63 (47 of them 1.0),
-# so its classifier trains on the same takes as before; on the realistic 320x180 set of 62 training takes
-# 18 gesture takes and 11 negatives are below 0.5 (the track sits on the forearm beside the face, or on the
-# face itself at 3-4 m), 13 of its 22 greeting-to-closer/away... see the README's recognition section.
+# so its classifier trains on the same takes as before. On the realistic 320x180 set of README "Recognition of
+# the shared real clips" (62 training takes) it leaves out 25 takes found often enough (6 greeting, 5 fanning,
+# 4 rotating, 1 closer/away, 9 negatives: the track sits on the forearm beside the face, on the shoulder or
+# on the face), beside the 8 found too seldom. Chosen on the shared real clips (a committee of 7 SOMs, seeds
+# 0-4, synthetic-only labelled clips recognised on average): 0.4 5.6 of 8, 0.5 6.2, 0.6 3.0 (too few takes
+# left: 2 fanning ones).
 MIN_TRACK_ON_HAND = 0.5
 TRACK_ON_HAND = "track_on_hand"
 

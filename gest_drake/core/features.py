@@ -374,16 +374,28 @@ def running_take_features(preset: Preset | str, hand_state: np.ndarray, directio
 # motion has. Chosen by leave-one-take-out cross-validation on the default dataset's 48 training takes
 # (SOM seeds 0-2), with the anisotropy above: closer/away 83 -> 94% recognised, greeting 97 -> 100%,
 # fanning 100 -> 97%, rotating 81 -> 83%.
-_GROUP_WEIGHTS = ((N_PULSES, 1.0), (N_DIRECTIONS, 1.0), (N_DIRECTIONS, 1.0), (5, 2.0), (N_RHYTHM, 1.0))
+# Format 5 (issue 14, real people): the pulse sums weigh half (they say where in the image the hand is,
+# which the framing decides: alone they recognise 0.5 of the 8 labelled real clips, the path descriptors
+# alone 4.0), and the rotation counts twice within the path descriptors (the one descriptor that tells a
+# counterclockwise circle from a clockwise one and from a sweep; the others are lengths). Chosen on the
+# shared real clips with the realistic training set of README "Recognition of the shared real clips" (a
+# committee of 15 SOMs, seeds 0-2, synthetic-only / leave-one-condition-out recognised and unidentified
+# on average): as before 6.0 / 9.8 and 7.0 / 11.2; rotation x2 7.3 / 8.7 and 8.0 / 11.3; both 7.0 / 10.3
+# and 8.0 / 11.0. The papers' dataset's validation takes: README "Results".
+_GROUP_WEIGHTS = ((N_PULSES, 0.5), (N_DIRECTIONS, 1.0), (N_DIRECTIONS, 1.0), (5, 2.0), (N_RHYTHM, 1.0))
+_ROTATION = N_PULSES + 2 * N_DIRECTIONS + 1  # index of the rotation among the take features
+_ROTATION_WEIGHT = 2.0
 
 
 def take_feature_weights(preset: Preset | str) -> np.ndarray | None:
     """Weights of the SOM's standardised features: a group of n features with total weight g
     (_GROUP_WEIGHTS) weighs g / sqrt(n) per feature, so the 25 pulse sums do not outvote the 5 path
-    descriptors. None (all equal) for the paper preset."""
+    descriptors, and the rotation _ROTATION_WEIGHT times that. None (all equal) for the paper preset."""
     if check_preset(preset).paper_features:
         return None
-    return np.concatenate([np.full(n, weight / np.sqrt(n)) for n, weight in _GROUP_WEIGHTS])
+    weights = np.concatenate([np.full(n, weight / np.sqrt(n)) for n, weight in _GROUP_WEIGHTS])
+    weights[_ROTATION] *= _ROTATION_WEIGHT
+    return weights
 
 
 # The GRNN's joint angles are smoothed over time before they drive the arm: an exponential moving
