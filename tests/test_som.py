@@ -178,6 +178,10 @@ def test_committee_members_are_the_single_soms_of_their_seeds_and_vote(clusters)
         np.testing.assert_array_equal(member.som_.weights, single.som_.weights)
     probe = np.vstack([x, test_x * 0.25, centres.mean(axis=0)[None] + 60.0])
     votes = np.stack([member.predict(probe) for member in committee.members_])
+    np.testing.assert_array_equal(committee.votes(probe), votes)
+    for member in committee.members_:
+        np.testing.assert_array_equal(member.mean_, committee.members_[0].mean_)
+        np.testing.assert_array_equal(member.scale_, committee.members_[0].scale_)
     expected = []
     for column in votes.T:
         counts = Counter(column.tolist())

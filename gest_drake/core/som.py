@@ -389,9 +389,22 @@ class SOMCommittee:
         return getattr(self._first(), name)
 
     def votes(self, X) -> np.ndarray:
-        """(members, n) the label each member names for each sample (0: unidentified)."""
-        self._first()
-        return np.stack([member.predict(X) for member in self.members_])
+        """(members, n) the label each member names for each sample (0: unidentified): each member's
+        SOMClassifier.predict, computed with one distance matrix over every member's nodes (the members
+        share the standardisation: the same samples and weights give the same mean and scale)."""
+        first = self._first()
+        standardized = first._standardized(X)
+        members = self.members_
+        nodes = first.rows * first.cols
+        codebook = np.vstack([member.som_.weights_.reshape(nodes, -1) for member in members])
+        distances = cdist(standardized, codebook).reshape(len(standardized), len(members), nodes)
+        node_labels = np.stack([member.node_labels_ for member in members])          # (members, nodes)
+        labelled = np.stack([member.node_labelled_ for member in members])
+        thresholds = np.array([member.threshold_ for member in members])
+        best = np.argmin(distances, axis=2)                                           # (n, members)
+        labels = np.take_along_axis(node_labels[None], best[:, :, None], axis=2)[:, :, 0]
+        far = np.where(labelled[None], distances, np.inf).min(axis=2) > thresholds[None]
+        return np.where(far, UNIDENTIFIED, labels).T
 
     def predict(self, X) -> np.ndarray:
         """(n,) the label named by most members (ties: the smallest label; 0 is unidentified)."""
