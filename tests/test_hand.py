@@ -264,3 +264,38 @@ def test_upsampled_block_is_the_per_pixel_lookup_of_the_half_resolution_map():
                 expected = half[np.arange(r0, r1)[:, None] // sub, np.arange(c0, c1)[None, :] // sub]
                 got = _upsampled(half, r0, r1, c0, c1, sub)
                 assert got.shape == expected.shape and np.array_equal(got, expected)
+
+
+def test_face_redetection_interval_after_calibration():
+    """face_redetect_calibrated spaces the searches near the face once the skin model has pooled its
+    face_calibrations detections (by default it equals face_redetect: every 10 frames throughout); an
+    interval under one frame is refused."""
+    from conftest import real_data_missing, real_data_root
+    from gest_drake.core.face import FaceDetector
+    from gest_drake.core.view import choose_view
+    from gest_drake.errors import InvalidArgument
+    from gest_drake.video import read_video
+
+    with pytest.raises(InvalidArgument, match="face_redetect"):
+        HandTracker(HandConfig(face_redetect_calibrated=0))
+    path = real_data_root() / "dynamic-gestures" / "2m_Clear" / "clip_0.avi"
+    if not path.is_file():
+        pytest.skip(real_data_missing("dynamic-gestures"))
+    frames = read_video(path)[:60]
+    view = choose_view(frames[0], frames.shape[2], frames.shape[1])
+    searched = {}
+    for interval in (10, 25):
+        tracker = HandTracker(HandConfig(face_redetect_calibrated=interval))
+        real, calls = FaceDetector(), []
+        tracker._face_detector = type("Counting", (), {"detect": lambda self, frame, near=None, thorough=True:
+                                                       calls.append(1) or real.detect(frame, near, thorough)})()
+        state, frames_searched = tracker.initial_state(), []
+        for k, frame in enumerate(frames):
+            before = len(calls)
+            _, state = tracker.step(view.working_rgb(frame), state)
+            if len(calls) > before:
+                frames_searched.append(k)
+        assert state.calibrations == 3 and state.face is not None
+        searched[interval] = frames_searched
+    assert searched[10] == [0, 10, 20, 30, 40, 50]
+    assert searched[25] == [0, 10, 20, 45]  # three calibrations at 0, 10, 20, then every 25 frames

@@ -263,3 +263,32 @@ def test_response_maps_paint_the_max_over_overlapping_fields(fields):
         response_maps(values, fields, H + 1, W)
     with pytest.raises(ValueError):
         response_maps(values[:-1], fields, H, W)
+
+
+
+def test_responses_on_a_box_equal_the_whole_fields_bit_for_bit(fields):
+    # the perception diagram hands the neurons the flow on the hand's box only (FlowField.on_box): the same
+    # responses as of the whole field, whatever lies outside the box; a box that misses part of the mask
+    # is refused
+    from gest_drake.core.neurons import neuron_responses_on_box
+    from gest_drake.errors import InvalidArgument
+
+    rng = np.random.default_rng(3)
+    cx, cy = 9.0, -6.0
+    u, v = flow_from_theta(theta_about(cx, cy, 0.0, -0.05, 0.05, 0.0))
+    u, v = u + rng.normal(scale=0.2, size=u.shape), v + rng.normal(scale=0.2, size=v.shape)
+    mask = octagon(cx, cy, 40.0)
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    expected = neuron_responses(u, v, mask, fields)
+    assert expected.mst.max() > 0.5
+    for grow in (0, 3):  # the mask's bounding box, and a larger box
+        box = (slice(rows[0] - grow, rows[-1] + 1 + grow), slice(cols[0] - grow, cols[-1] + 1 + grow))
+        r = neuron_responses_on_box(u[box], v[box], box, mask, fields)
+        np.testing.assert_array_equal(r.v1_mt, expected.v1_mt)
+        np.testing.assert_array_equal(r.mst, expected.mst)
+    empty = neuron_responses_on_box(np.zeros((0, 0)), np.zeros((0, 0)), (slice(0, 0), slice(0, 0)),
+                                    np.zeros((H, W), bool), fields)
+    assert not empty.v1_mt.any() and not empty.mst.any()
+    short = (slice(rows[0] + 1, rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+    with pytest.raises(InvalidArgument, match="box"):
+        neuron_responses_on_box(u[short], v[short], short, mask, fields)

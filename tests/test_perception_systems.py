@@ -68,9 +68,36 @@ def test_affine_flow_system_equals_the_core_and_is_zero_without_a_hand():
     np.testing.assert_array_equal(field.v[12:36, 16:48], v[12:36, 16:48])
     assert not field.u[:12].any() and not field.v[:, 48:].any()
     np.testing.assert_array_equal(field.mask, mask)
+    assert field.box == (slice(12, 36), slice(16, 48))  # the flow is computed on the hand's box alone
+    np.testing.assert_array_equal(field.u_box, u[field.box])
     system.GetInputPort("segmented_frames").FixValue(
         context, AbstractValue.Make(SegmentedFrames(None, current, np.zeros((H, W), bool), mask, 1)))
     np.testing.assert_array_equal(system.GetOutputPort("theta").Eval(context), np.zeros(6))
+
+
+def test_tuned_neurons_on_the_flow_of_a_box_equal_the_core_on_the_whole_field():
+    # the diagram's flow field holds the hand's box only (FlowField.on_box); the neurons' responses are
+    # those of the whole field, zero outside the box, bit for bit, at a frame rate that scales the flow too
+    mask = np.zeros((H, W), bool)
+    mask[10:40, 10:50] = True
+    mask[12, 11] = False
+    u, v = affine_flow_field([0.2, 0.1, 0, -0.3, 0, -0.1], H, W)
+    box = (slice(10, 40), slice(10, 50))
+    field = FlowField.on_box(box, u[box].copy(), v[box].copy(), mask)
+    whole_u, whole_v = np.zeros((H, W)), np.zeros((H, W))
+    whole_u[box], whole_v[box] = u[box], v[box]
+    np.testing.assert_array_equal(field.u, whole_u)
+    np.testing.assert_array_equal(field.v, whole_v)
+    for fps in (30.0, 20.0):
+        system = TunedNeurons(W, H, fps=fps)
+        context = system.CreateDefaultContext()
+        system.GetInputPort("flow_field").FixValue(context, AbstractValue.Make(field))
+        factor = fps / 30.0
+        expected = neuron_responses(whole_u * factor, whole_v * factor, mask, system.fields) if fps != 30.0 \
+            else neuron_responses(whole_u, whole_v, mask, system.fields)
+        np.testing.assert_array_equal(system.GetOutputPort("mst").Eval(context), expected.mst)
+        np.testing.assert_array_equal(system.GetOutputPort("v1_mt").Eval(context), expected.v1_mt)
+        assert expected.v1_mt.max() > 0.1
 
 
 def test_tuned_neurons_system_equals_the_core():

@@ -250,20 +250,27 @@ def affine_flow_field(theta: np.ndarray, height: int, width: int) -> tuple[np.nd
     return np.add.outer(uy * y, u0 + ux * x), np.add.outer(vy * y, v0 + vx * x)
 
 
-def affine_flow_field_on(theta: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`affine_flow_field` on the bounding box of ``mask`` (H x W bool) only, zero elsewhere: what the
-    neurons read (they average the flow and its gradient over mask pixels), at the cost of the hand's box
-    instead of the frame's."""
+def affine_flow_field_box(theta: np.ndarray, mask: np.ndarray) -> tuple[tuple[slice, slice], np.ndarray, np.ndarray]:
+    """:func:`affine_flow_field` on the bounding box of ``mask`` (H x W bool) only: (box, u, v), ``box`` the
+    (rows, cols) slices of the box in the image and ``u``, ``v`` the field there (the box's shape; empty
+    slices and 0 x 0 arrays for an empty mask). What the neurons read: they average the flow and its
+    gradient over mask pixels."""
     height, width = mask.shape
-    u, v = np.zeros((height, width)), np.zeros((height, width))
     c0, r0, w, h = cv2.boundingRect(np.ascontiguousarray(mask).view(np.uint8))
     if w == 0:
-        return u, v
+        return (slice(0, 0), slice(0, 0)), np.zeros((0, 0)), np.zeros((0, 0))
     v0, vx, vy, u0, ux, uy = np.asarray(theta, dtype=float)
     x, y = _pixel_axes(int(width), int(height))
     x, y = x[c0:c0 + w], y[r0:r0 + h]
-    np.add.outer(uy * y, u0 + ux * x, out=u[r0:r0 + h, c0:c0 + w])
-    np.add.outer(vy * y, v0 + vx * x, out=v[r0:r0 + h, c0:c0 + w])
+    return (slice(r0, r0 + h), slice(c0, c0 + w)), np.add.outer(uy * y, u0 + ux * x), np.add.outer(vy * y, v0 + vx * x)
+
+
+def affine_flow_field_on(theta: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`affine_flow_field` on the bounding box of ``mask`` (H x W bool) only, zero elsewhere (H x W
+    each; :func:`affine_flow_field_box` gives the box's values alone)."""
+    u, v = np.zeros(mask.shape), np.zeros(mask.shape)
+    box, u_box, v_box = affine_flow_field_box(theta, mask)
+    u[box], v[box] = u_box, v_box
     return u, v
 
 

@@ -157,6 +157,12 @@ class HandConfig:
     # and body: the hand is the end of the arm's skin region away from the body.
     face_detector: bool = True  # (off as well when face_prior is False: a scene without a face)
     face_redetect: int = 10  # frames between re-detections near the last face (the box is kept in between)
+    # ... once the skin model has pooled its face_calibrations detections, when the face then only follows
+    # the person (ours). A search costs 3-7 ms at a 247 x 185 working view (0.3-0.7 ms per frame every 10
+    # frames), but the boxes it finds move the tracks: 30 here cost 3m_Cluttered's offline track 2 of its 80
+    # annotated gesture frames within one hand width (91.2 -> 88.8%, below the 90% target), so the default
+    # keeps face_redetect. Scenes where no face is found (the synthetic default takes) never get here.
+    face_redetect_calibrated: int = 10
     face_retry: int = 30  # frames between searches of the whole frame while no face has been found,
     # doubling after each search that finds none, up to face_retry_max (a scene without a face costs little);
     # these retries try the first cascade only (gest_drake.core.face.FaceDetector.detect, thorough=False)
@@ -311,6 +317,9 @@ class HandTracker:
             raise InvalidArgument("batch", f"must be between 1 and population - 1 ({c.population - 1}), not {c.batch}")
         if c.evaluations % c.batch:
             raise InvalidArgument("evaluations", f"must be a multiple of batch ({c.batch}), not {c.evaluations}")
+        if c.face_redetect < 1 or c.face_redetect_calibrated < 1:
+            raise InvalidArgument("face_redetect", f"re-detection intervals must be at least 1 frame, not "
+                                  f"{c.face_redetect}, {c.face_redetect_calibrated}")
         if c.guide_radius < 1 or c.guide_eps <= 0:
             raise InvalidArgument("guide_radius", "must be at least 1 with guide_eps > 0")
         self.colour = colour or ColourModel.skin()
@@ -547,9 +556,10 @@ class HandTracker:
     # ----- the person's face (gest_drake.core.face) -----
     def _find_face(self, frame: np.ndarray, state: TrackerState) -> tuple[FaceBox | None, int, ColourModel | None, int]:
         """(face, frame index of the last search, calibrated skin model, calibrations pooled) after this
-        frame: the face is searched for near the last one every ``face_redetect`` frames (the whole frame if
-        it is lost) and in the whole frame every ``face_retry`` frames while none is known; in between the
-        last box is kept."""
+        frame: the face is searched for near the last one every ``face_redetect`` frames
+        (``face_redetect_calibrated`` once the skin model has pooled ``face_calibrations`` detections; the
+        whole frame if it is lost) and in the whole frame every ``face_retry`` frames while none is known; in
+        between the last box is kept."""
         c = self.config
         face, searched, calibrated, count = state.face, int(state.face_searched), state.colour, int(state.calibrations)
         if self._face_detector is None:
@@ -557,7 +567,8 @@ class HandTracker:
         index = int(state.frame_index)
         # while no face is known the wait grows: searches at frames 0, 30, 90, 210, 370, 530, ... (defaults)
         retry = min(max(searched, 0) + c.face_retry, c.face_retry_max)
-        due = searched < 0 or index - searched >= (c.face_redetect if face is not None else retry)
+        redetect = c.face_redetect_calibrated if self._calibrate and count >= c.face_calibrations else c.face_redetect
+        due = searched < 0 or index - searched >= (redetect if face is not None else retry)
         if not due:
             return face, searched, calibrated, count
         found = self._face_detector.detect(frame, near=face, thorough=face is not None or searched < 0)

@@ -385,17 +385,45 @@ def neuron_responses(
     Returns:
         :class:`NeuronResponses`; all zeros for an empty mask.
     """
-    config = config or fields.config
     u = fields._check(u, "u")
     v = fields._check(v, "v")
     mask = fields._check_mask(mask)
-
-    n = fields.count
     crop, rf, local = fields._crop_entries(mask)
+    return _responses_in_box(u[crop], v[crop], mask[crop], rf, local, fields, config or fields.config)
+
+
+def neuron_responses_on_box(u_box: np.ndarray, v_box: np.ndarray, box: tuple[slice, slice], mask: np.ndarray,
+                            fields: ReceptiveFields, config: NeuronConfig | None = None) -> NeuronResponses:
+    """:func:`neuron_responses` of a flow given on a box of the image only (what the flow computes:
+    gest_drake.core.flow.affine_flow_field_box): the same responses as of the H x W field that is ``u_box``,
+    ``v_box`` on ``box`` (rows, cols slices) and anything elsewhere, without making it.
+
+    Raises:
+        InvalidArgument: if ``box`` does not hold the mask's bounding box or the arrays are not its shape.
+    """
+    mask = fields._check_mask(mask)
+    rows, cols = box
+    shape = (rows.stop - rows.start, cols.stop - cols.start)
+    u_box, v_box = np.asarray(u_box, dtype=float), np.asarray(v_box, dtype=float)
+    if u_box.shape != shape or v_box.shape != shape:
+        raise InvalidArgument("u_box", f"and v_box must have the box's shape {shape}, not {u_box.shape}, {v_box.shape}")
+    crop, rf, local = fields._crop_entries(mask)
+    if crop[0].stop > crop[0].start and not (rows.start <= crop[0].start and crop[0].stop <= rows.stop
+                                             and cols.start <= crop[1].start and crop[1].stop <= cols.stop):
+        raise InvalidArgument("box", f"{box} does not hold the mask's bounding box {crop}")
+    inner = (slice(crop[0].start - rows.start, crop[0].stop - rows.start),
+             slice(crop[1].start - cols.start, crop[1].stop - cols.start)) if crop[0].stop > crop[0].start else crop
+    return _responses_in_box(u_box[inner], v_box[inner], mask[crop], rf, local, fields, config or fields.config)
+
+
+def _responses_in_box(u: np.ndarray, v: np.ndarray, box_mask: np.ndarray, rf: np.ndarray, local: np.ndarray,
+                      fields: ReceptiveFields, config: NeuronConfig) -> NeuronResponses:
+    """The responses from the flow on the mask's bounding box (``u``, ``v``, ``box_mask`` of its shape) and
+    the box's (RF, pixel) pairs (ReceptiveFields._crop_entries)."""
+    n = fields.count
     # Everything per pixel is computed in the mask's bounding box (small for a hand).
-    box_mask = mask[crop]
-    uu = np.where(box_mask, u[crop], 0.0)
-    vv = np.where(box_mask, v[crop], 0.0)
+    uu = np.where(box_mask, u, 0.0)
+    vv = np.where(box_mask, v, 0.0)
     if not (np.isfinite(uu).all() and np.isfinite(vv).all()):
         raise InvalidArgument("u", "and v must be finite on the mask pixels")
     gx, gy, valid = _speed_gradient(uu, vv, box_mask, zero_outside=False)

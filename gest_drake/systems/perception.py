@@ -51,14 +51,45 @@ class SegmentedFrames:
     frame_count: int
 
 
-@dataclass(frozen=True)
 class FlowField:
     """The smoothed affine flow field of one frame on the hand: u, v (H x W, image frame, px/frame) and
-    the hand mask it is meaningful on."""
+    the hand mask it is meaningful on.
 
-    u: np.ndarray
-    v: np.ndarray
-    mask: np.ndarray
+    The affine flow gives it on the hand's bounding box only (:meth:`on_box`): ``box`` (rows, cols slices)
+    and ``u_box``, ``v_box`` the field there, which is what the neurons read; ``u`` and ``v`` (zero outside
+    the box) are then made only when read. ``FlowField(u, v, mask)`` holds whole H x W fields (the box is
+    the whole frame).
+    """
+
+    __slots__ = ("mask", "box", "u_box", "v_box", "_full")
+
+    def __init__(self, u: np.ndarray, v: np.ndarray, mask: np.ndarray):
+        self.mask = mask
+        self.box = (slice(0, u.shape[0]), slice(0, u.shape[1]))
+        self.u_box, self.v_box = u, v
+        self._full = (u, v)
+
+    @classmethod
+    def on_box(cls, box: tuple[slice, slice], u_box: np.ndarray, v_box: np.ndarray, mask: np.ndarray) -> "FlowField":
+        """The field that is ``u_box``, ``v_box`` on ``box`` of the image and zero elsewhere."""
+        field = cls.__new__(cls)
+        field.mask, field.box, field.u_box, field.v_box, field._full = mask, box, u_box, v_box, None
+        return field
+
+    def _whole(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._full is None:
+            u, v = np.zeros(self.mask.shape), np.zeros(self.mask.shape)
+            u[self.box], v[self.box] = self.u_box, self.v_box
+            self._full = (u, v)
+        return self._full
+
+    @property
+    def u(self) -> np.ndarray:
+        return self._whole()[0]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._whole()[1]
 
 
 @dataclass(frozen=True)
@@ -255,8 +286,7 @@ class AffineFlow(LeafSystem):
 
     def _calc_field(self, context, output) -> None:
         mask = self._frames.Eval(context).previous_mask
-        u, v = flow_core.affine_flow_field_on(self._working_theta.Eval(context), mask)
-        output.set_value(FlowField(u, v, mask))
+        output.set_value(FlowField.on_box(*flow_core.affine_flow_field_box(self._working_theta.Eval(context), mask), mask))
 
 
 class TunedNeurons(LeafSystem):
@@ -296,10 +326,10 @@ class TunedNeurons(LeafSystem):
 
     def _calc_responses(self, context, value) -> None:
         field = self._flow.Eval(context)
-        u, v = field.u, field.v
+        u, v = field.u_box, field.v_box  # the flow on the hand's box: the neurons read nothing else
         if self._speed_factor != 1.0:
             u, v = u * self._speed_factor, v * self._speed_factor
-        value.set_value(neuron_core.neuron_responses(u, v, field.mask, self.fields, self._config))
+        value.set_value(neuron_core.neuron_responses_on_box(u, v, field.box, field.mask, self.fields, self._config))
 
     def _calc_v1_mt(self, context, output) -> None:
         output.set_value(self._responses.Eval(context).v1_mt)
