@@ -237,3 +237,25 @@ def test_real_clip_upscaled_is_tracked_like_the_original_in_input_pixels():
     assert np.median(error) <= 3.0, np.median(error)
     assert np.percentile(error, 90) <= 8.0, np.percentile(error, 90)
     np.testing.assert_allclose(video_body(large["body"])[1:3] / 2.5, video_body(small["body"])[1:3], atol=2.0)
+
+
+def test_working_frames_of_rgba_and_rgb_inputs_are_the_same_area_halvings_then_bilinear():
+    # the downscale: halvings by area averaging while the factor left is at most 1/2, then bilinear on the
+    # three colour channels (an RGBA frame's alpha is dropped first: each channel is resized alone)
+    rng = np.random.default_rng(5)
+    for (width, height), box, size in [((640, 480), (0, 480, 0, 640), (247, 185)),
+                                        ((1280, 720), (0, 720, 160, 1120), (250, 188)),
+                                        ((641, 479), (3, 470, 10, 630), (247, 185))]:
+        rgb = cv2.GaussianBlur(rng.integers(0, 256, (height, width, 3), np.uint8), (0, 0), 1.5)
+        rgba = np.concatenate([rgb, rng.integers(0, 256, (height, width, 1), np.uint8)], axis=2)
+        top, bottom, left, right = box
+        expected = rgb[top:bottom, left:right]
+        while expected.shape[1] >= 2 * size[0] and expected.shape[0] >= 2 * size[1]:
+            h, w = expected.shape[0] // 2, expected.shape[1] // 2
+            expected = cv2.resize(expected[:2 * h, :2 * w], (w, h), interpolation=cv2.INTER_AREA)
+        expected = cv2.resize(expected, size, interpolation=cv2.INTER_LINEAR)
+        view = WorkingView((width, height), box, size)
+        for frame in (rgb, rgba):
+            working = view.working_rgb(frame)
+            assert working.flags.c_contiguous and working.shape == (size[1], size[0], 3)
+            np.testing.assert_array_equal(working, expected)

@@ -239,6 +239,8 @@ def _downscaled(picture: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     while width >= 2 * size[0] and height >= 2 * size[1]:
         width, height = width // 2, height // 2
         picture = cv2.resize(picture[:2 * height, :2 * width], (width, height), interpolation=cv2.INTER_AREA)
+    if picture.shape[2] == 4:  # an RGBA frame: its alpha need not be resized (each channel is resized alone)
+        picture = cv2.cvtColor(picture, cv2.COLOR_RGBA2RGB)
     return cv2.resize(picture, size, interpolation=cv2.INTER_LINEAR)
 
 
