@@ -241,7 +241,7 @@ def test_real_clip_upscaled_is_tracked_like_the_original_in_input_pixels():
 
 def test_working_frames_of_rgba_and_rgb_inputs_are_the_same_area_halvings_then_bilinear():
     # the downscale: halvings by area averaging while the factor left is at most 1/2, then bilinear on the
-    # three colour channels (an RGBA frame's alpha is dropped first: each channel is resized alone)
+    # colour channels (an RGBA frame gives the same working frame: each channel is resized alone)
     rng = np.random.default_rng(5)
     for (width, height), box, size in [((640, 480), (0, 480, 0, 640), (247, 185)),
                                         ((1280, 720), (0, 720, 160, 1120), (250, 188)),

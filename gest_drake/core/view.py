@@ -231,7 +231,9 @@ def _downscaled(picture: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """``picture`` resized to ``size`` (smaller): pixel-area averaging (cv2.INTER_AREA), exact block means
     for an integer factor; for another factor, halvings by area averaging (OpenCV's fast path) while the
     factor left is at most 1/2, then bilinear for the rest (a factor above 1/2: no aliasing to speak of).
-    The general INTER_AREA costs 15x more (1.4 ms from 640 x 480 to 250 x 188)."""
+    The general INTER_AREA costs 15x more (1.4 ms from 640 x 480 to 250 x 188). An RGBA picture keeps its
+    alpha through the bilinear step: OpenCV resizes 4 channels in fewer instructions than 3 (callgrind: 0.17 M
+    per frame more at 320 x 240 -> 247 x 185 with the alpha dropped first)."""
     height, width = picture.shape[:2]
     fx, fy = width / size[0], height / size[1]
     if fx == fy and fx == int(fx):
@@ -239,8 +241,6 @@ def _downscaled(picture: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     while width >= 2 * size[0] and height >= 2 * size[1]:
         width, height = width // 2, height // 2
         picture = cv2.resize(picture[:2 * height, :2 * width], (width, height), interpolation=cv2.INTER_AREA)
-    if picture.shape[2] == 4:  # an RGBA frame: its alpha need not be resized (each channel is resized alone)
-        picture = cv2.cvtColor(picture, cv2.COLOR_RGBA2RGB)
     return cv2.resize(picture, size, interpolation=cv2.INTER_LINEAR)
 
 
