@@ -37,18 +37,20 @@ def test_default_model_recognises_rendered_validation_takes(small_dataset, small
 
 REALISTIC_TRAIN = Path(__file__).parent / "data" / "realistic_train_observations.npz"
 # What the default model of the stored realistic training takes (tests/data/README.md says how the file was
-# made) does on the 20 shared clips, measured with this version (SOM seed 0; the same figures as `gest-drake
-# evaluate --real` on that dataset, README "Recognition of the shared real clips"): synthetic-only it
-# recognises 2 of the 8 labelled clips and leaves 7 of the 12 none-clips unidentified (the issue asks >= 7
-# and >= 10: not met); leave-one-condition-out (trained also with the other three conditions' clips) it
-# recognises 7 of 8 and leaves 11 of 12 unidentified (the issue asks 8 of 8 and >= 11).
-SYNTHETIC_FLOOR = dict(recognised=2, unidentified=7)
-LOCO_FLOOR = dict(recognised=7, unidentified=11)
+# made) does on the 20 shared clips, measured with this version (SOM seed 0: a committee of 15 SOMs, the
+# takes tracked off the rendered hand left out; README "Recognition of the shared real clips"): synthetic-only
+# it recognises 7 of the 8 labelled clips (fanning 4, rotating 3) and leaves 11 of the 12 none-clips
+# unidentified (the issue asks >= 7 and >= 10); leave-one-condition-out (trained also with the other three
+# conditions' clips) it recognises 8 of 8 and leaves 11 of 12 unidentified (the issue asks 8 of 8 and >= 11).
+# The previous version (one SOM, every found take) gave 2 / 7 and 7 / 11.
+SYNTHETIC_FLOOR = dict(recognised=7, unidentified=11)
+LOCO_FLOOR = dict(recognised=8, unidentified=11)
 
 
 def _stored_realistic_takes():
     """The observations, joint angles and labels of the realistic dataset's training takes stored in
     tests/data (tests/data/make_realistic_observations.py): no rendering in the test."""
+    from gest_drake.model import TRACK_ON_HAND
     from gest_drake.store import load_npz
 
     data = load_npz(REALISTIC_TRAIN)
@@ -59,6 +61,7 @@ def _stored_realistic_takes():
         observation = {key: data[key][a:b].astype(float) for key in
                        ("centroid", "area", "theta", "histogram", "direction", "body")}
         observation.update(found=data["found"][a:b], fps=float(data["fps"][k]), image_size=data["image_size"][k])
+        observation[TRACK_ON_HAND] = float(data["track_on_hand"][k])  # from the dataset's truth, as `train` has it
         observations.append(observation)
         joint_angles.append(data["joint_angles"][a:b].astype(float))
     return observations, joint_angles, data["labels"].astype(int).tolist()
