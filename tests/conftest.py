@@ -1,13 +1,79 @@
 """Shared fixtures: one tiny rendered dataset per test session (rendering is the slow part), and where
-the real clips are."""
+the real clips are; and what makes the suite safe and quick on several pytest-xdist workers (README, Tests:
+`pytest -q -n 2 --dist loadgroup`):
+
+- The rendered datasets (``tiny_dataset``, ``small_dataset``) are rendered once per run, not once per worker:
+  the first worker to need one renders it under a lock in the run's own temporary folder (shared by its
+  workers, new for every run) and the others wait for it and read it (it is read-only for tests).
+- A test that uses a module-scoped fixture (a Dask cluster, a dataset rendered for one file, a trained
+  model) is put in its module's xdist group, so that the fixture is built once, in one worker
+  (``--dist loadgroup``; with another ``--dist`` the tests still pass, building such fixtures per worker).
+
+Every test is independent of which worker runs it and of the order: each worker is its own process (its
+own OpenCV thread setting, environment, current folder), temporary files are under ``tmp_path``, servers
+listen on free ports of 127.0.0.1 (Dask) or find a free one (Meshcat), process pools are the test's own."""
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
+import os
 import shutil
 from pathlib import Path
+from typing import Callable
 
 import pytest
+
+# Set by pytest-xdist in its worker processes ("gw0", "gw1", ...); absent in a plain `pytest` run.
+XDIST_WORKER_ENV = "PYTEST_XDIST_WORKER"
+
+
+def pytest_collection_modifyitems(config, items):
+    """On an xdist worker: every test that uses a module-, class- or package-scoped fixture goes into its
+    module's group (``--dist loadgroup`` runs a group's tests in one worker, so the fixture is built once)."""
+    if not os.environ.get(XDIST_WORKER_ENV):
+        return
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info is None:
+            continue
+        scopes = {definition.scope for name in info.names_closure for definition in info.name2fixturedefs.get(name, ())}
+        if scopes & {"module", "class", "package"}:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+
+
+@contextlib.contextmanager
+def _run_lock(path: Path):
+    """An exclusive lock on ``path`` (a lock file) between this run's worker processes."""
+    import fcntl
+
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def built_once_per_run(tmp_path_factory, name: str, build: Callable[[Path], None]) -> Path:
+    """A folder that ``build(folder)`` fills, made once per pytest run: in a plain run, a new temporary folder;
+    on xdist workers, ``<the run's base temporary folder>/name``, built by the first worker that asks (under a
+    lock) and reused by the others. A build that failed or was cut short is started again from scratch.
+    The folder is shared: tests must not change it."""
+    if not os.environ.get(XDIST_WORKER_ENV):
+        folder = tmp_path_factory.mktemp(name)
+        build(folder)
+        return folder
+    root = tmp_path_factory.getbasetemp().parent  # the run's base folder: each worker's basetemp is under it
+    folder, complete = root / name, root / f"{name}.complete"
+    with _run_lock(root / f"{name}.lock"):
+        if not complete.exists():
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir()
+            build(folder)
+            complete.touch()
+    return folder
+
 
 # The real labelled clips (folders dynamic-gestures/, more-people/): the folder this variable names, else
 # ../shared/data/real beside the checkout. Tests that need them skip, saying where they looked.
@@ -43,9 +109,8 @@ def tiny_dataset(tmp_path_factory) -> Path:
         pytest.skip("gest_drake.demonstrator.scene (the renderer) does not exist yet")
     from gest_drake.demonstrator.dataset import write_dataset
 
-    out_dir = tmp_path_factory.mktemp("tiny") / "dataset"
-    write_dataset(out_dir, progress=False, **TINY)
-    return out_dir
+    return built_once_per_run(tmp_path_factory, "tiny", lambda folder: write_dataset(
+        folder / "dataset", progress=False, **TINY)) / "dataset"
 
 
 @pytest.fixture
@@ -66,14 +131,15 @@ def small_dataset(tmp_path_factory) -> Path:
     """A complete small dataset at 160 x 120; tests must not modify it."""
     from gest_drake.demonstrator.dataset import write_dataset
 
-    out_dir = tmp_path_factory.mktemp("small") / "dataset"
-    write_dataset(out_dir, progress=False, **SMALL)
-    return out_dir
+    return built_once_per_run(tmp_path_factory, "small", lambda folder: write_dataset(
+        folder / "dataset", progress=False, **SMALL)) / "dataset"
 
 
 @pytest.fixture(scope="session")
 def small_model(small_dataset, tmp_path_factory):
-    """A default-preset model trained on ``small_dataset``, saved in its own folder (read-only for tests)."""
+    """A default-preset model trained on ``small_dataset``, saved in its own folder (read-only for tests).
+    Trained in each xdist worker that needs it (a few seconds: the rendering is what ``small_dataset`` shares),
+    so that every worker's is the trained object itself, not one loaded from a folder."""
     from gest_drake.training import train_model
 
     folder = tmp_path_factory.mktemp("model") / "model"

@@ -118,7 +118,10 @@ def test_videos_shorter_than_the_motion_history_are_refused(small_model, rotatin
     write_video(short, read_video(rotating_video)[:4], 30.0)
     with pytest.raises(InvalidArgument, match="at least 5"):
         imitate(short, small_model)
-    assert main(["imitate", str(short), "--model", str(small_model.folder)]) == 2
+    # A copy: trajectory mode opens (creates) the model's knowledge database before it looks at the video,
+    # and the shared model folder stays as trained.
+    model = shutil.copytree(small_model.folder, tmp_path / "model")
+    assert main(["imitate", str(short), "--model", str(model)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "at least 5" in err[0]
     assert main(["imitate", str(rotating_video), "--model", str(tmp_path / "no_model")]) == 2
