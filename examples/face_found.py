@@ -12,9 +12,8 @@ import sys
 import numpy as np
 
 import gest_drake.demonstrator.webcam as webcam
-from gest_drake.core.camera import image_to_pixel
 from gest_drake.core.face import FaceDetector
-from gest_drake.demonstrator.scene import build_demonstrator_diagram, kinematic_truth
+from gest_drake.demonstrator.face_truth import rendered_face
 from gest_drake.demonstrator.take import sample_take, take_seed
 
 SIZES = [(160, 120), (320, 180), (320, 240), (640, 480)]
@@ -31,23 +30,10 @@ def main(takes: int = 3, frames: int = 4) -> None:
                 gesture = 1 + k % 4
                 spec = sample_take("t", gesture, "train", take_seed(11, gesture, k), width=width, height=height,
                                    realism=True)
-                built = build_demonstrator_diagram(spec)
-                u, v = image_to_pixel(kinematic_truth(spec, built)["face_px"][0], width, height)
-                centre = built.X_WC.inverse().multiply(built.plant.GetFrameByName("face_center").CalcPoseInWorld(
-                    built.plant.CreateDefaultContext()).translation())
-                face_w = 2 * 0.075 * spec.body_scale * built.K[0, 0] / centre[2]
-                face_h = face_w * 0.11 / 0.075
-                face_widths.append(face_w)
-                if not (0 <= u < width and 0 <= v < height):
-                    continue
-                context = built.diagram.CreateDefaultContext()
-                for t in np.linspace(0.1, spec.times[-1], frames):
-                    context.SetTime(float(t))
-                    frame = np.ascontiguousarray(built.diagram.GetOutputPort("color_image").Eval(context).data[:, :, :3])
-                    box = detector.detect(frame)
-                    searched += 1
-                    if box is not None and abs(box.centre[0] - u) < 0.5 * face_w and abs(box.centre[1] - v) < 0.5 * face_h:
-                        on_head += 1
+                face = rendered_face(spec, frames, detector)  # no frame searched when the head is out of view
+                face_widths.append(face.width)
+                searched += len(face.boxes)
+                on_head += sum(face.on_head(box) for box in face.found)
             print(json.dumps(dict(size=f"{width}x{height}", distance_m=distance,
                                   face_px=round(float(np.median(face_widths)), 1), searched=searched, on_head=on_head)),
                   flush=True)

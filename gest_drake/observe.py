@@ -37,21 +37,51 @@ def observe(source, perception: PerceptionConfig | None = None, seed: int | None
             tracker's; ``hand_track`` says so ("causal"; without ``offline`` there is no such key and they are
             the causal tracker's as well). :func:`with_offline_hand` swaps them.
     """
-    from gest_drake.diagrams import build_perception_diagram, run_perception
+    from gest_drake.diagrams import (build_perception_diagram, observation_from_records, perception_readers,
+                                     record_frames, run_perception)
     from gest_drake.sources import as_frame_source
 
     source = as_frame_source(source)
-    observation = run_perception(build_perception_diagram(source, perception, seed), keep_mst=keep_mst,
-                                 progress=progress)
-    if offline is not None and offline is not False:
-        observation["hand_track"] = "causal"
-        track = offline_hand(source, perception, seed, None if offline is True else offline)
-        observation["offline_hand"] = track.hand_state()
-        observation["offline_source"] = track.source.astype(np.int8)
+    built = build_perception_diagram(source, perception, seed)
+    if offline is None or offline is False:
+        return run_perception(built, keep_mst=keep_mst, progress=progress)
+    _check_offline_source(source, perception)
+    # The diagram's causal track (the tracker's observation and state on every frame) is the offline pass's
+    # forward pass: recorded here, not run again. A frame without a hand starts no segment, so its tracker
+    # state is let go (the last frame's is kept: the offline pass reads the face and colour found by then).
+    steps = []
+
+    def record_step(context) -> np.ndarray:
+        if steps and not steps[-1][0].found:
+            steps[-1] = (steps[-1][0], None)
+        steps.append(built.segmenter.last_step(context))
+        return np.zeros(0)
+
+    readers = perception_readers(built.diagram, keep_mst)
+    readers["tracker_step"] = record_step
+    records = record_frames(built.diagram, built.fps, built.num_frames, readers, progress)
+    observation = observation_from_records(records, built.fps, built.image_size)
+    observation["hand_track"] = "causal"
+    track = offline_hand(source, perception, seed, None if offline is True else offline, causal=steps)
+    observation["offline_hand"] = track.hand_state()
+    observation["offline_source"] = track.source.astype(np.int8)
     return observation
 
 
-def offline_hand(source, perception: PerceptionConfig | None = None, seed: int | None = None, backtrack=None):
+def _check_offline_source(source, perception: PerceptionConfig | None) -> None:
+    """Raises GestDrakeError unless the offline hand track can be made of ``source`` with ``perception``."""
+    from gest_drake.sources import FrameArray, VideoFile
+
+    if (perception or PerceptionConfig()).tracker is not None:
+        raise GestDrakeError("the offline hand track runs SSGA-1 (the default tracker), not a tracker of "
+                             "perception.tracker")
+    if not isinstance(source, (VideoFile, FrameArray)):
+        raise GestDrakeError(f"{getattr(source, 'name', source)}: the offline hand track needs a recorded video "
+                             "(a file or frames in memory), not a live source")
+
+
+def offline_hand(source, perception: PerceptionConfig | None = None, seed: int | None = None, backtrack=None,
+                 causal=None):
     """The offline hand track of a recorded source (gest_drake.core.backtrack.offline_track: the causal
     SSGA-1 track run backwards from the performing hand and held where it rests), with the perception
     chain's tracker settings, seed and working view. Reads the frames again (all in memory).
@@ -60,6 +90,8 @@ def offline_hand(source, perception: PerceptionConfig | None = None, seed: int |
         source: a video file's path, a gest_drake.sources.VideoFile or FrameArray.
         perception, seed: as :func:`observe`'s.
         backtrack: a gest_drake.core.backtrack.BacktrackConfig (default: its defaults).
+        causal: the causal pass of the perception diagram built of the same source, perception and seed
+            (per frame, HandSegmenter.last_step: :func:`observe` records it), or None to run it here.
 
     Raises:
         GestDrakeError: a source that is not recorded (a live camera, the simulated camera) or a tracker
@@ -67,24 +99,16 @@ def offline_hand(source, perception: PerceptionConfig | None = None, seed: int |
     """
     from gest_drake.core.backtrack import offline_track
     from gest_drake.diagrams import working_view
-    from gest_drake.sources import FrameArray, VideoFile, as_frame_source
+    from gest_drake.sources import VideoFile, as_frame_source
     from gest_drake.video import read_video
 
     perception = perception or PerceptionConfig()
     source = as_frame_source(source)
-    if perception.tracker is not None:
-        raise GestDrakeError("the offline hand track runs SSGA-1 (the default tracker), not a tracker of "
-                             "perception.tracker")
-    if isinstance(source, VideoFile):
-        frames = read_video(source.path)
-    elif isinstance(source, FrameArray):
-        frames = source.frames
-    else:
-        raise GestDrakeError(f"{getattr(source, 'name', source)}: the offline hand track needs a recorded video "
-                             "(a file or frames in memory), not a live source")
+    _check_offline_source(source, perception)
+    frames = read_video(source.path) if isinstance(source, VideoFile) else source.frames
     colour = None if isinstance(perception.colour, str) and perception.colour == "skin" else perception.colour_model()
     return offline_track(frames, perception.hand, perception.seed if seed is None else seed,
-                         working_view(source, perception), colour, backtrack)
+                         working_view(source, perception), colour, backtrack, causal)
 
 
 def with_offline_hand(observation: dict) -> dict:

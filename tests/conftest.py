@@ -22,6 +22,7 @@ import shutil
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import pytest
 
 # Set by pytest-xdist in its worker processes ("gw0", "gw1", ...); absent in a plain `pytest` run.
@@ -145,3 +146,32 @@ def small_model(small_dataset, tmp_path_factory):
     folder = tmp_path_factory.mktemp("model") / "model"
     model, _ = train_model(small_dataset, folder, preset="default", progress=False)
     return model
+
+
+def circling_hand(frames: int, fps: float, radius_x: float, radius_y: float, area: float) -> np.ndarray:
+    """(frames, 4) hand_state rows of a hand circling the image centre once a second, counterclockwise
+    (found, x = radius_x cos, y = radius_y sin, area): a synthetic gesture to feed a classifier system."""
+    t = np.arange(frames) / fps
+    return np.column_stack([np.ones(frames), radius_x * np.cos(2 * np.pi * t), radius_y * np.sin(2 * np.pi * t),
+                            np.full(frames, float(area))])
+
+
+def feed_classifier(system, context, fps: float, hand: np.ndarray, v1_mt: np.ndarray, histogram: np.ndarray,
+                    body: np.ndarray | None = None) -> list[np.ndarray]:
+    """Plays per-frame inputs into a gest_drake.systems.recognition.GestureClassifier (``hand_state``,
+    ``v1_mt``, ``histogram`` and, when given, ``body``; frame k fixed, then the simulation advanced to
+    (k + 0.5) / fps); returns the ``pulses`` output after each frame."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.systems.analysis import Simulator
+
+    simulator = Simulator(system, context)
+    pulses = []
+    for k in range(len(hand)):
+        system.GetInputPort("hand_state").FixValue(context, hand[k])
+        system.GetInputPort("v1_mt").FixValue(context, AbstractValue.Make(v1_mt[k]))
+        system.GetInputPort("histogram").FixValue(context, histogram[k])
+        if body is not None:
+            system.GetInputPort("body").FixValue(context, body[k])
+        simulator.AdvanceTo((k + 0.5) / fps)
+        pulses.append(system.GetOutputPort("pulses").Eval(context).copy())
+    return pulses

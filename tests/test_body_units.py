@@ -95,8 +95,7 @@ def test_bad_body_rows_are_refused():
 
 
 def test_the_classifier_system_reads_the_body_port_like_the_offline_features(small_model):
-    from pydrake.common.value import AbstractValue
-    from pydrake.systems.analysis import Simulator
+    from conftest import circling_hand, feed_classifier
 
     from gest_drake.core.features import direction_distribution
     from gest_drake.systems.recognition import GestureClassifier
@@ -107,18 +106,10 @@ def test_the_classifier_system_reads_the_body_port_like_the_offline_features(sma
     system = GestureClassifier(recogniser, (160, 120), shape, fps)
     context = system.CreateDefaultContext()
     rng = np.random.default_rng(8)
-    t = np.arange(frames) / fps
-    hand = np.column_stack([np.ones(frames), 30 * np.cos(2 * np.pi * t), 20 * np.sin(2 * np.pi * t),
-                            np.full(frames, 120.0)])
+    hand = circling_hand(frames, fps, 30.0, 20.0, 120.0)
     body = _face_rows(frames, 15.0)
     v1_mt, histogram = rng.random((frames,) + shape), rng.random((frames, 36))
-    simulator = Simulator(system, context)
-    for k in range(frames):
-        system.GetInputPort("hand_state").FixValue(context, hand[k])
-        system.GetInputPort("v1_mt").FixValue(context, AbstractValue.Make(v1_mt[k]))
-        system.GetInputPort("histogram").FixValue(context, histogram[k])
-        system.GetInputPort("body").FixValue(context, body[k])
-        simulator.AdvanceTo((k + 0.5) / fps)
+    feed_classifier(system, context, fps, hand, v1_mt, histogram, body)
     pulses = recogniser.snn.run(hand[:, 1:3], hand[:, 0] > 0.5, (160, 120), fps=fps)
     expected = take_features("default", hand, direction_distribution(v1_mt), histogram, pulses, 120, fps, body)
     unexpected = take_features("default", hand, direction_distribution(v1_mt), histogram, pulses, 120, fps)

@@ -13,12 +13,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gest_drake.core.camera import image_to_pixel
 from gest_drake.core.face import FaceDetector
 from gest_drake.demonstrator.take import sample_take, take_seed
-
-# The face ellipsoid's half-axes across and up (models/demonstrator.sdf, skin_face), metres at body scale 1.
-FACE_HALF_WIDTH_M, FACE_HALF_HEIGHT_M = 0.075, 0.11
 
 
 def _framed(k: int, width: int, height: int, distance: float):
@@ -34,34 +30,20 @@ def _framed(k: int, width: int, height: int, distance: float):
 def _face_found(width: int, height: int, distance: float, takes: int, frames: int):
     """(frames searched, frames with the face found on the head, the projected face widths, box / face width
     ratios) over ``takes`` takes, ``frames`` frames each."""
-    from gest_drake.demonstrator.scene import build_demonstrator_diagram, kinematic_truth
+    from gest_drake.demonstrator.face_truth import rendered_face
 
     detector = FaceDetector()
     searched, on_head, face_widths, ratios = 0, 0, [], []
     for k in range(takes):
-        spec = _framed(k, width, height, distance)
-        built = build_demonstrator_diagram(spec)
-        truth = kinematic_truth(spec, built)
-        u, v = image_to_pixel(truth["face_px"][0], width, height)
-        context = built.plant.CreateDefaultContext()
-        centre = built.X_WC.inverse().multiply(built.plant.GetFrameByName("face_center").CalcPoseInWorld(context).translation())
-        fx = built.K[0, 0] / centre[2]
-        face_w, face_h = 2 * FACE_HALF_WIDTH_M * spec.body_scale * fx, 2 * FACE_HALF_HEIGHT_M * spec.body_scale * fx
-        face_widths.append(face_w)
-        assert 0 <= u < width and 0 <= v < height, "the framing keeps the head in view"
-        diagram_context = built.diagram.CreateDefaultContext()
-        for t in np.linspace(0.1, spec.times[-1], frames):
-            diagram_context.SetTime(float(t))
-            frame = np.ascontiguousarray(built.diagram.GetOutputPort("color_image").Eval(diagram_context).data[:, :, :3])
-            box = detector.detect(frame)
-            searched += 1
-            if box is None:
-                continue
-            cx, cy = box.centre
+        face = rendered_face(_framed(k, width, height, distance), frames, detector)
+        face_widths.append(face.width)
+        assert face.in_view, "the framing keeps the head in view"
+        searched += len(face.boxes)
+        for box in face.found:
             # Every box the cascade returns is the head: its centre within the face ellipse's half-axes.
-            assert abs(cx - u) < 0.5 * face_w and abs(cy - v) < 0.5 * face_h, (box, u, v, face_w)
+            assert face.on_head(box), (box, face)
             on_head += 1
-            ratios.append(box.width / face_w)
+            ratios.append(box.width / face.width)
     return searched, on_head, np.array(face_widths), np.array(ratios)
 
 

@@ -126,6 +126,8 @@ def test_arm_follows_its_joint_positions_in_scene_graph():
 def test_gesture_classifier_at_20_fps_steps_the_snn_clock_like_the_offline_features(small_model):
     # A moving hand fed frame by frame at 20 fps: the system's SNN takes the 30 Hz clock's steps between
     # frames (three steps every two frames), and its take features are what the whole take gives at once.
+    from conftest import circling_hand, feed_classifier
+
     from gest_drake.core.features import take_features
 
     fps, frames = 20.0, 13
@@ -134,20 +136,11 @@ def test_gesture_classifier_at_20_fps_steps_the_snn_clock_like_the_offline_featu
     system = GestureClassifier(recogniser, (160, 120), SHAPE, fps)
     context = system.CreateDefaultContext()
     rng = np.random.default_rng(5)
-    t = np.arange(frames) / fps
-    hand = np.column_stack([np.ones(frames), 40 * np.cos(2 * np.pi * t), 30 * np.sin(2 * np.pi * t),
-                            np.full(frames, 140.0)])
+    hand = circling_hand(frames, fps, 40.0, 30.0, 140.0)
     hand[4, 0] = 0.0  # one missed detection
     v1_mt = rng.random((frames,) + SHAPE)
     histogram = rng.random((frames, 36))
-    simulator = Simulator(system, context)
-    pulses = []
-    for k in range(frames):
-        system.GetInputPort("hand_state").FixValue(context, hand[k])
-        system.GetInputPort("v1_mt").FixValue(context, AbstractValue.Make(v1_mt[k]))
-        system.GetInputPort("histogram").FixValue(context, histogram[k])
-        simulator.AdvanceTo((k + 0.5) / fps)
-        pulses.append(system.GetOutputPort("pulses").Eval(context).copy())
+    pulses = feed_classifier(system, context, fps, hand, v1_mt, histogram)
     offline = recogniser.snn.run(hand[:, 1:3], hand[:, 0] > 0.5, (160, 120), fps=fps)
     np.testing.assert_array_equal(np.array(pulses), offline)
     expected = take_features("default", hand, direction_distribution(v1_mt), histogram, offline, 120, fps)

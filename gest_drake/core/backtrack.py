@@ -7,7 +7,8 @@ which hand will perform is unknowable causally then. A recorded video can be loo
 does, per video (numpy/OpenCV, no pydrake; the live diagram stays causal):
 
 1. Forward. :class:`~gest_drake.core.hand.HandTracker` over the frames as the perception chain runs it
-   (same configuration, seed and working view). The track splits into segments: runs of consecutive found
+   (same configuration, seed and working view; ``observe(..., offline=...)`` hands over the perception
+   diagram's own pass instead of running it again). The track splits into segments: runs of consecutive found
    frames whose centroid moves at most the tracker's gate (``gate_frac`` of the working height) per frame.
    The main segment is the longest one: the performing hand, moving, for most of the gesture. (Its first
    frame is where the causal tracker took hold of it.)
@@ -229,7 +230,7 @@ def _distal_end(prob8: np.ndarray, position: np.ndarray, face, hand_length: floa
 
 
 def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=None, colour=None,
-                  backtrack: BacktrackConfig | None = None) -> OfflineTrack:
+                  backtrack: BacktrackConfig | None = None, causal=None) -> OfflineTrack:
     """The offline hand track of ``frames`` (T x H x W x 3 uint8 RGB, or a sequence of such frames).
 
     Args:
@@ -237,21 +238,30 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
         view: the working view (gest_drake.core.view.WorkingView, e.g. ``choose_view(frames[0], W, H)``), or
             None to track the frames as they are.
         backtrack: the offline pass's parameters (:class:`BacktrackConfig`).
+        causal: the forward pass, if it has been run already: per frame, the (HandObservation, tracker state)
+            that HandTracker(config, colour, seed).step gave on that frame's working view, from the initial
+            state this function starts from (e.g. the perception diagram's, recorded by
+            gest_drake.observe.observe), so that it is not run again; the state may be None on frames
+            without a hand found but the last (it is used where a segment starts, and after the last frame).
+            None: the pass runs here.
 
     Raises:
-        InvalidArgument: no frames, or frames that are not H x W x 3 uint8 of one size.
+        InvalidArgument: no frames, frames that are not H x W x 3 uint8 of one size, or a ``causal`` pass
+            of another length.
     """
     backtrack = backtrack or BacktrackConfig()
     frames = np.asarray(frames) if not isinstance(frames, np.ndarray) else frames
     if frames.ndim != 4 or frames.shape[0] == 0 or frames.shape[3] != 3:
         raise InvalidArgument("frames", f"must be T x H x W x 3 with T >= 1, not shape {frames.shape}")
+    if causal is not None and len(causal) != len(frames):
+        raise InvalidArgument("causal", f"has {len(causal)} frames' steps, not one per frame ({len(frames)})")
     if backtrack.hand == "either" or view is None or view.face is None:
-        return _offline_track(frames, config, seed, view, colour, backtrack, None)
+        return _offline_track(frames, config, seed, view, colour, backtrack, None, causal)
     # The named hand: the tracker on the whole frames, its hands on the other side below the face not taken;
     # where that leaves frames without a hand (the tracker followed the other one), the tracker on frames
     # whose other side is hidden. (Hiding it always would change the track everywhere: SSGA-1 is a random
     # search, and its population goes another way on other pixels.)
-    whole = _offline_track(frames, config, seed, view, colour, backtrack, "reject")
+    whole = _offline_track(frames, config, seed, view, colour, backtrack, "reject", causal)
     if whole.found.all():
         return whole
     hidden = _offline_track(frames, config, seed, view, colour, backtrack, "hide")
@@ -263,9 +273,12 @@ def offline_track(frames, config: HandConfig | None = None, seed: int = 0, view=
                         whole.forward_centroid, whole.forward_area)
 
 
-def _offline_track(frames, config, seed, view, colour, backtrack: BacktrackConfig, side: str | None) -> OfflineTrack:
+def _offline_track(frames, config, seed, view, colour, backtrack: BacktrackConfig, side: str | None,
+                   causal=None) -> OfflineTrack:
     """:func:`offline_track` with the named hand's other side (below the face) hidden from the tracker
-    (``side`` "hide") or its hands there not taken ("reject"); None: both hands."""
+    (``side`` "hide") or its hands there not taken ("reject"); None: both hands. ``causal``: the forward
+    pass's steps on the frames as they are (not for "hide")."""
+    assert causal is None or side != "hide"
     tracker = HandTracker(config, colour, seed)
     gate_frac = tracker.config.gate_frac
     if view is not None and view.face_searched:
@@ -308,7 +321,7 @@ def _offline_track(frames, config, seed, view, colour, backtrack: BacktrackConfi
     run_start, run_state = None, None
     with one_thread():
         for k in range(T):
-            obs, state = tracker.step(working[k], state)
+            obs, state = tracker.step(working[k], state) if causal is None else causal[k]
             if obs.found and allowed(pixel(obs)):
                 found[k], pixels[k], area[k] = True, pixel(obs), obs.area
                 xy_in[k], area_in[k] = to_input(obs)

@@ -155,6 +155,13 @@ class HandSegmenter(LeafSystem):
     def view(self) -> WorkingView:
         return self._view
 
+    def last_step(self, root_context) -> tuple:
+        """(observation, tracker state) of the last frame taken, as the tracker's ``step`` returned them (in
+        the working view), from the diagram's root context; the observation is None before the first frame.
+        E.g. the causal pass that the offline hand track (gest_drake.core.backtrack) starts from."""
+        taken = self._current(self.GetMyContextFromRoot(root_context))
+        return taken.observation, taken.tracker
+
     def _segment(self, context, state) -> None:
         image = self._image.Eval(context)
         if (image.width(), image.height()) != self._size:
