@@ -319,11 +319,12 @@ def save_npz_atomic(path: os.PathLike | str, **arrays: Any) -> None:
                     np.lib.format.write_array(member, array, allow_pickle=False)
 
 
-def load_npz(path: os.PathLike | str) -> dict[str, np.ndarray]:
+def load_npz(path: os.PathLike | str, names=None) -> dict[str, np.ndarray]:
     """Loads every array of an ``.npz`` file (never unpickling anything).
 
     Args:
         path: the file.
+        names: load only these arrays (those the file has), e.g. to skip a take's large masks; None: all.
 
     Returns:
         name -> array, in the file's order.
@@ -341,7 +342,7 @@ def load_npz(path: os.PathLike | str) -> dict[str, np.ndarray]:
         if not isinstance(archive, np.lib.npyio.NpzFile):  # a bare .npy holds one array, not a set
             raise ValueError("not an .npz archive")
         with archive:
-            return {name: archive[name] for name in archive.files}
+            return {name: archive[name] for name in archive.files if names is None or name in names}
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as error:
         raise GestDrakeError(f"{path} is truncated or corrupt ({error}); delete it and write it again") from None
 

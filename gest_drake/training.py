@@ -51,7 +51,7 @@ def with_track_truth(takes: DatasetTakes, observations: list[dict]) -> list[dict
 
     out = []
     for entry, observation in zip(takes.entries, observations, strict=True):
-        truth = load_npz(takes.dataset / entry["truth"])
+        truth = load_npz(takes.dataset / entry["truth"], names=("hand_px", "hand_area_px"))
         observation = dict(observation)
         if "hand_px" in truth and "hand_area_px" in truth and len(truth["hand_px"]) == len(observation["found"]):
             observation[TRACK_ON_HAND] = np.float64(track_on_hand_share(observation, truth["hand_px"],

@@ -47,6 +47,8 @@ def test_npz_round_trip_is_reproducible_and_pickle_free(tmp_path):
     loaded = load_npz(tmp_path / "one.npz")
     for name, value in arrays.items():
         assert np.array_equal(loaded[name], value) and loaded[name].dtype == np.asarray(value).dtype
+    some = load_npz(tmp_path / "one.npz", names=("fps", "a", "absent"))
+    assert list(some) == ["a", "fps"] and np.array_equal(some["a"], arrays["a"])
 
 
 def test_object_arrays_are_refused(tmp_path):
