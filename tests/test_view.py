@@ -68,9 +68,10 @@ def test_scale_follows_the_face_and_is_capped():
     # no face: the cap alone (240 rows)
     view = choose_view(frame, 640, 480, detector=NoFace())
     assert view.size == (320, 240) and view.box == (0, 480, 0, 640)
-    # a 60 px face is looked at as 24 px: 0.4
+    # a 60 px face is looked at as 20 px (ViewConfig.face_target): 1/3
     view = choose_view(frame, 640, 480, detector=FaceOf(60.0))
-    assert view.size == (256, 192) and view.face_height == 60.0
+    assert view.size == (213, 160) and view.face_height == 60.0
+    assert choose_view(frame, 640, 480, ViewConfig(face_target=24.0), detector=FaceOf(60.0)).size == (256, 192)
     # a small face is not scaled up; a huge one not below min_height
     assert choose_view(frame, 640, 480, detector=FaceOf(20.0)).size == (320, 240)
     assert choose_view(frame, 640, 480, detector=FaceOf(400.0)).size == (160, 120)
@@ -203,7 +204,8 @@ def test_real_clip_pillarbox_and_body_in_the_input_frame():
     source = VideoFile(REAL / clip)
     view = working_view(source)
     assert view.box == (0, 180, 40, 280)  # the shared clips: a 4:3 picture pillarboxed in 320 x 180
-    assert view.size == (240, 180) and 20 <= view.face_height <= 26
+    # its face (23 px) is looked at as 20 px (ViewConfig.face_target): 240 x 180 scaled by 20 / 23.3
+    assert view.size == (206, 154) and 20 <= view.face_height <= 26
     result = run_perception(build_perception_diagram(source))
     body = result["body"]
     assert body[:, 0].mean() > 0.9
@@ -216,7 +218,7 @@ def test_real_clip_pillarbox_and_body_in_the_input_frame():
 @pytest.mark.skipif(not REAL.is_dir(), reason="the shared real clips are not here (GEST_DRAKE_REAL_DATA)")
 def test_real_clip_upscaled_is_tracked_like_the_original_in_input_pixels():
     # 2m_Clear/clip_3 (a counterclockwise circle) at its own 320x180 and upscaled 2.5x to 800x450: the working
-    # views differ (240x180 and 250x188: the face is scaled to 24 px) but look at the same person at about
+    # views (206x154 and about that: the face is scaled to 20 px in both) look at the same person at about
     # the same size, so the hand is found on the same frames, within half a hand width (12 px at 320x180) of
     # the original's track scaled 2.5x (a quarter at the median), and the face's centre 2.5x the original's
     from gest_drake.video import read_video
@@ -225,13 +227,14 @@ def test_real_clip_upscaled_is_tracked_like_the_original_in_input_pixels():
     big = np.stack([cv2.resize(frame, (800, 450), interpolation=cv2.INTER_LINEAR) for frame in frames])
     small_view = working_view(FrameArray(frames, 20.0))
     big_view = working_view(FrameArray(big, 20.0))
-    assert small_view.size == (240, 180) and big_view.box[:2] == (0, 450)
+    assert small_view.size == (206, 154) and big_view.box[:2] == (0, 450)
     assert abs(big_view.box[2] - 100) <= 2 and abs(big_view.box[3] - 700) <= 2  # bilinear blurs the bar's edge
-    assert abs(big_view.size[1] - 180) <= 12
+    assert abs(big_view.size[1] - small_view.size[1]) <= 12
     small = run_perception(build_perception_diagram(FrameArray(frames, 20.0)))
     large = run_perception(build_perception_diagram(FrameArray(big, 20.0)))
     both = small["found"] & large["found"]
-    # measured: found on 57 and 52 frames, 52 in common; median 0.6 px, 90th percentile 4.2 px
+    # measured: found on 48 and 51 frames, 48 in common; median 0.6 px, 90th percentile 1.1 px (face_target 24:
+    # 57 and 52, 52; 0.6 and 4.2 px)
     assert both.sum() >= 0.85 * max(small["found"].sum(), large["found"].sum()) and both.sum() >= 40
     error = np.linalg.norm(large["centroid"][both] / 2.5 - small["centroid"][both], axis=1)
     assert np.median(error) <= 3.0, np.median(error)

@@ -42,8 +42,12 @@ class ViewConfig:
 
     # Face height (px, the Haar cascade's box) the chain looks at a person in. The shared real clips' faces
     # are 17-24 px high at 2-3 m in 320 x 180 (the tracker was tuned on them); the demonstrator's at
-    # 160 x 120 about 20 px. A bigger face is scaled down to this; a smaller one is left as it is.
-    face_target: float = 24.0
+    # 160 x 120 about 20 px. A bigger face is scaled down to this; a smaller one is left as it is. 20, not
+    # 24 (until 2026-12-21): a 640 x 480 person at 2 m is looked at in 206 x 155 pixels instead of 247 x 185,
+    # 11% fewer instructions per frame (callgrind, the bench clip: 22.6 -> 20.0 M), and the tracker's real-clip
+    # figures stay at the target (gest-drake bench tracker-real: offline 95.0 / 91.2 / 97.5 / 91.2% within one
+    # hand width on the gesture clips, as with 24; found on every annotated frame; 18 loses frames at 2 m).
+    face_target: float = 20.0
     max_height: int = 240  # most rows of the working picture (bounds the cost per frame)
     min_height: int = 120  # fewest rows it is scaled down to (the papers' 160 x 120)
     crop_bars: bool = True  # look only inside black bars (pillarbox / letterbox)
