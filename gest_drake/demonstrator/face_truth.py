@@ -31,7 +31,8 @@ class RenderedFace:
 
     def on_head(self, box: FaceBox) -> bool:
         """True when ``box``'s centre lies within the face ellipse's half-axes of the face's centre."""
-        return abs(box.centre[0] - self.u) < 0.5 * self.width and abs(box.centre[1] - self.v) < 0.5 * self.height
+        column, row = box.centre
+        return bool(abs(column - self.u) < 0.5 * self.width and abs(row - self.v) < 0.5 * self.height)
 
     @property
     def found(self) -> list[FaceBox]:
