@@ -12,7 +12,8 @@ import numpy as np
 from gest_drake.core.camera import image_to_pixel
 from gest_drake.core.face import FaceBox, FaceDetector
 
-# The face ellipsoid's half-axes across and up (models/demonstrator.sdf, skin_face), metres at body scale 1.
+# The face ellipsoid's half-axes across and up (models/demonstrator.sdf, skin_face), metres at body scale 1;
+# a realistic take's head is gest_drake.demonstrator.webcam.HEAD_SCALE times bigger.
 FACE_HALF_WIDTH_M, FACE_HALF_HEIGHT_M = 0.075, 0.11
 
 
@@ -53,7 +54,10 @@ def rendered_face(spec, frames: int, detector: FaceDetector | None = None) -> Re
     centre = built.X_WC.inverse().multiply(
         built.plant.GetFrameByName("face_center").CalcPoseInWorld(plant_context).translation())
     fx = built.K[0, 0] / centre[2]
-    face_w, face_h = 2 * FACE_HALF_WIDTH_M * spec.body_scale * fx, 2 * FACE_HALF_HEIGHT_M * spec.body_scale * fx
+    from gest_drake.demonstrator.webcam import HEAD_SCALE
+
+    scale = spec.body_scale * (HEAD_SCALE if spec.realism is not None else 1.0)
+    face_w, face_h = 2 * FACE_HALF_WIDTH_M * scale * fx, 2 * FACE_HALF_HEIGHT_M * scale * fx
     in_view = bool(0 <= u < width and 0 <= v < height)
     boxes = []
     if in_view:
