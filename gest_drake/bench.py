@@ -465,6 +465,8 @@ def bench_tracker_rendered(jobs: int | None = None, per_gesture: int = 2, negati
     return [BenchRow("tracker-rendered", f"{label}: frames with the hand visible", total.frames, "frames"),
             BenchRow("tracker-rendered", f"{label}: found", 100 * total.found, "%"),
             BenchRow("tracker-rendered", f"{label}: within 1 hand size", 100 * total.within_one, "%"),
+            BenchRow("tracker-rendered", f"{label}: within 1 hand size, frames the hand moves on",
+                     100 * total.moving_within_one, "%"),
             BenchRow("tracker-rendered", f"{label}: frames on the face", total.on_face, "frames"),
             BenchRow("tracker-rendered", f"{label}: face known", 100 * total.face_known, "% of frames")]
 
