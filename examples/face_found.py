@@ -25,7 +25,6 @@ def main(takes: int = 3, frames: int = 4) -> None:
     for width, height in SIZES:
         for distance in DISTANCES:
             webcam.DISTANCE_M = (distance, distance)  # every take drawn at this distance (same draws otherwise)
-            webcam.MIN_FACE_PX = 1e-9  # ... even where sample_realism would bring the camera nearer (a small face)
             on_head, searched, face_widths = 0, 0, []
             for k in range(takes):
                 gesture = 1 + k % 4

@@ -23,10 +23,8 @@ def _framed(k: int, width: int, height: int, distance: float):
     gesture = 1 + k % 4
     spec = sample_take("face", gesture, "train", take_seed(41, gesture, k), width=width, height=height, realism=True)
     b = spec.body_scale
-    # the yaw as the person's facing (+-12 degrees): the sampled one turns the camera to the take's own framing
     return replace(spec, camera_distance=distance, look_at=(-0.15 * b, 0.0, 1.35 * b),
-                   camera_pitch=float(np.clip(spec.camera_pitch, -0.2, 0.2)),
-                   camera_yaw=float(np.clip(spec.camera_yaw, -0.21, 0.21)))
+                   camera_pitch=float(np.clip(spec.camera_pitch, -0.2, 0.2)))
 
 
 def _face_found(width: int, height: int, distance: float, takes: int, frames: int):

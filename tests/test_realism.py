@@ -359,9 +359,7 @@ def test_webcam_rotating_is_a_counterclockwise_circle_at_the_real_clips_size():
     for spec in takes:
         path, world, times, _ = _cycles_truth(spec)
         assert _signed_area(path) > 0, spec.motion.style  # counterclockwise on screen (y up)
-        # a circle, not a thin loop (0.38 at the least: a person at the frame's edge faces the camera, which
-        # is turned to its framing by up to ~35 degrees, so the circle's width is foreshortened by cos(yaw))
-        assert _roundness(path) > 0.35, spec.motion.style
+        assert _roundness(path) > 0.4, spec.motion.style  # a circle, not a thin loop
         sizes.append(max(np.ptp(world[:, 0]), np.ptp(world[:, 2])))
         assert abs(_tempo_hz(times, path[:, 0]) - spec.motion.frequency_hz) < 0.15 * spec.motion.frequency_hz + 0.05
     assert min(sizes) < REAL_CIRCLE_M[0] and max(sizes) > REAL_CIRCLE_M[1]

@@ -142,19 +142,3 @@ def test_a_still_skin_coloured_door_does_not_hide_a_moving_hand(rescue):
         assert hits >= 0.9 * (len(frames) - start)
     else:
         assert hits <= 0.1 * (len(frames) - start)  # the trap is there without it
-
-
-def test_the_person_faces_the_camera_wherever_the_framing_puts_them():
-    # Before, the camera moved aside with its look-at point and a person at the frame's edge was seen from up
-    # to ~30 degrees aside (a face the frontal cascade misses: on 12 takes the face was known on 38% of the
-    # frames, 92% facing the camera). The camera's position (scene.camera_pose: look_at + distance x back):
-    angles = []
-    for spec in _realistic(60, True):
-        yaw, pitch = spec.camera_yaw, spec.camera_pitch
-        back = np.array([np.sin(yaw) * np.cos(pitch), -np.cos(yaw) * np.cos(pitch), np.sin(pitch)])
-        camera = np.asarray(spec.look_at) + spec.camera_distance * back
-        angles.append(np.degrees(np.arctan2(abs(camera[0]), -camera[1])))  # the person stands at x = 0 facing -y
-    # the camera stands d sin(facing) aside, facing within +-12 degrees of the look-at distance d; the
-    # person's own distance is shorter when the camera turns (cos yaw), so the angle reaches ~14 degrees
-    assert max(angles) <= 15.0
-    assert max(angles) > 6.0  # not always square on

@@ -12,8 +12,7 @@ A realistic take differs from a default one in what it shows and in how it is fi
 - the framing: a webcam's field of view (38-50 degrees vertically at 4:3, 0.8 of it at 16:9; the real
   clips' about 31-36), the camera 1.5-4 m away but no farther than where the face is still MIN_FACE_PX
   wide, 0.9-1.6 m high, pitched at the person, with the person anywhere in the frame (not always centred)
-  and the arm's working region, from the hand hanging at rest to the raised hand, in view, the person
-  facing the camera within ~14 degrees (the camera in front of them, turned to its framing);
+  and the arm's working region, from the hand hanging at rest to the raised hand, in view;
 - the camera: motion blur (sub-frames averaged over the exposure), then gest_drake.core.webcam's
   pipeline: white balance off, auto-exposure to a mean grey level (windows clip, walls do not),
   vignetting, lens softness, shot and read noise with chroma noise, and Motion-JPEG compression at a low
@@ -498,14 +497,7 @@ def sample_realism(spec, rng: np.random.Generator, mixed_format: bool):
     look_z = float(np.clip(look_z, 0.6, 1.8))
     camera_height = float(rng.uniform(0.9, 1.6))
     pitch = float(np.arcsin(np.clip((camera_height - look_z) / distance, -0.35, 0.35)))
-    # The person faces the webcam (within ~14 degrees) wherever the framing puts them: the camera stands in
-    # front of the person (d sin(facing) aside) and turns to its look-at point. (Before, it moved aside with
-    # the look-at point, and a person at the frame's edge was seen from up to 30 degrees aside: a face the
-    # frontal cascade does not find, and without it the tracker ran uncalibrated; on 12 takes 38 -> 92% of
-    # the frames with the face known.)
-    facing = float(np.deg2rad(rng.uniform(-12, 12)))
-    across = (distance * np.cos(pitch) * np.sin(facing) - look_x) / (distance * np.cos(pitch))
-    yaw = float(np.arcsin(np.clip(across, -0.8, 0.8)))
+    yaw = float(np.deg2rad(rng.uniform(-12, 12)))
     short = bool(rng.random() < SHORT_SLEEVE_SHARE)
     trousers = _hsv(rng, (200.0, 230.0), (0.2, 0.6), (0.15, 0.55)) if rng.random() < 0.5 else _fabric(rng)
     hair = _hsv(rng, (15.0, 40.0), (0.3, 0.7), (0.05, 0.45))
