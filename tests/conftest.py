@@ -20,7 +20,7 @@ import importlib.util
 import os
 import shutil
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 import pytest
@@ -103,15 +103,30 @@ def renderer_available() -> bool:
     return importlib.util.find_spec("gest_drake.demonstrator.scene") is not None
 
 
+def _folder_state(folder: Path) -> dict:
+    """Every path under ``folder``: a file's size and modification time (ns), a folder's None."""
+    return {str(path.relative_to(folder)): (path.stat().st_size, path.stat().st_mtime_ns) if path.is_file() else None
+            for path in sorted(folder.rglob("*"))}
+
+
+def _kept_unchanged(folder: Path, instead: str):
+    """Yields ``folder`` for a session fixture's tests, then fails the run if any of them changed it (files
+    added, removed or written): the folder is shared by every test and, on xdist, by every worker."""
+    before = _folder_state(folder)
+    yield folder
+    assert _folder_state(folder) == before, f"a test changed the shared folder {folder} (use {instead})"
+
+
 @pytest.fixture(scope="session")
-def tiny_dataset(tmp_path_factory) -> Path:
+def tiny_dataset(tmp_path_factory) -> Iterator[Path]:
     """A complete tiny dataset, rendered once; tests must not modify it (use ``tiny_dataset_copy``)."""
     if not renderer_available():
         pytest.skip("gest_drake.demonstrator.scene (the renderer) does not exist yet")
     from gest_drake.demonstrator.dataset import write_dataset
 
-    return built_once_per_run(tmp_path_factory, "tiny", lambda folder: write_dataset(
+    folder = built_once_per_run(tmp_path_factory, "tiny", lambda folder: write_dataset(
         folder / "dataset", progress=False, **TINY)) / "dataset"
+    yield from _kept_unchanged(folder, "tiny_dataset_copy")
 
 
 @pytest.fixture
@@ -128,12 +143,13 @@ SMALL = dict(per_gesture=2, train_per_gesture=1, random=0)
 
 
 @pytest.fixture(scope="session")
-def small_dataset(tmp_path_factory) -> Path:
+def small_dataset(tmp_path_factory) -> Iterator[Path]:
     """A complete small dataset at 160 x 120; tests must not modify it."""
     from gest_drake.demonstrator.dataset import write_dataset
 
-    return built_once_per_run(tmp_path_factory, "small", lambda folder: write_dataset(
+    folder = built_once_per_run(tmp_path_factory, "small", lambda folder: write_dataset(
         folder / "dataset", progress=False, **SMALL)) / "dataset"
+    yield from _kept_unchanged(folder, "a copy")
 
 
 @pytest.fixture(scope="session")
@@ -145,7 +161,8 @@ def small_model(small_dataset, tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("model") / "model"
     model, _ = train_model(small_dataset, folder, preset="default", progress=False)
-    return model
+    for _ in _kept_unchanged(folder, "a copy of model.folder"):
+        yield model
 
 
 def circling_hand(frames: int, fps: float, radius_x: float, radius_y: float, area: float) -> np.ndarray:
