@@ -37,17 +37,18 @@ def test_default_model_recognises_rendered_validation_takes(small_dataset, small
 
 REALISTIC_TRAIN = Path(__file__).parent / "data" / "realistic_train_observations.npz"
 # What the default model of the stored realistic training takes (tests/data/README.md says how the file was
-# made; remade at 00:05 on 2026-12-22 from the realistic set rendered with main 692060f: realtrack's render)
-# does on the 20 shared clips, measured with this version (SOM seed 0: a committee of 15 SOMs, the takes
-# tracked off the rendered hand left out; README "Recognition of the shared real clips"): synthetic-only it
-# recognises 6 of the 8 labelled clips (fanning 3, rotating 3) and leaves 12 of the 12 none-clips
-# unidentified (the issue asks >= 7 and >= 10: recognition one short); leave-one-condition-out (trained also
-# with the other three conditions' clips) it recognises 7 of 8 and leaves 12 of 12 unidentified (the issue
-# asks 8 of 8 and >= 11: one short; SOM seeds 0-4 on the full-precision observations: 7, 7, 8, 8, 8 of 8).
-# On the previous realistic set (W5) the same classifier gave 7 / 11 and 8 / 11, the previous classifier 2 / 7
-# and 7 / 11.
-SYNTHETIC_FLOOR = dict(recognised=6, unidentified=12)
-LOCO_FLOOR = dict(recognised=7, unidentified=12)
+# made; remade at 00:10 on 2026-12-22 from the realistic set rendered with main 692060f, realtrack's render,
+# observed with main d812b7d, face_target 20) does on the 20 shared clips, measured with this version (SOM
+# seed 0: a committee of 15 SOMs, the takes tracked off the rendered hand left out; README "Recognition of the
+# shared real clips"): synthetic-only it recognises 7 of the 8 labelled clips (fanning 3, rotating 4) and
+# leaves 11 of the 12 none-clips unidentified (the issue asks >= 7 and >= 10); leave-one-condition-out
+# (trained also with the other three conditions' clips) it recognises 8 of 8 and leaves 12 of 12
+# unidentified (the issue asks 8 of 8 and >= 11). SOM seeds 1-4 (full-precision observations): synthetic-only
+# 6, 6, 6, 7 of 8 and 11 of 12 each, leave-one-condition-out 8, 8, 7, 7 of 8 and 12 of 12 each: the floor is
+# seed 0's, as measured. The previous classifier (one SOM, every found take) gave 2 / 7 and 7 / 11 on the
+# earlier set.
+SYNTHETIC_FLOOR = dict(recognised=7, unidentified=11)
+LOCO_FLOOR = dict(recognised=8, unidentified=12)
 
 
 def _stored_realistic_takes():
