@@ -508,8 +508,9 @@ def som_from_arrays(arrays: dict, path: Path) -> SOMClassifier | SOMCommittee:
     if any(len(value) != len(seeds) - 1 for value in stacked.values()):
         raise GestDrakeError(f"{path}: the committee's member arrays do not hold {len(seeds) - 1} members")
     members = [first]
+    first_hyper = _array(arrays, "hyper", path, (8,))
     for m, seed in enumerate(seeds[1:].tolist()):
-        hyper = _array(arrays, "hyper", path, (8,)).copy()
+        hyper = first_hyper.copy()
         hyper[7] = seed
         members.append(_one_som_from_arrays(dict(arrays, hyper=hyper, **{name: value[m] for name, value in
                                                                            stacked.items()}), path))

@@ -268,8 +268,14 @@ def affine_flow_field_box(theta: np.ndarray, mask: np.ndarray) -> tuple[tuple[sl
 def affine_flow_field_on(theta: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`affine_flow_field` on the bounding box of ``mask`` (H x W bool) only, zero elsewhere (H x W
     each; :func:`affine_flow_field_box` gives the box's values alone)."""
-    u, v = np.zeros(mask.shape), np.zeros(mask.shape)
-    box, u_box, v_box = affine_flow_field_box(theta, mask)
+    return whole_field(*affine_flow_field_box(theta, mask), mask.shape)
+
+
+def whole_field(box: tuple[slice, slice], u_box: np.ndarray, v_box: np.ndarray,
+                shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The H x W (``shape``) fields that are ``u_box``, ``v_box`` on ``box`` (rows, cols slices) and zero
+    elsewhere."""
+    u, v = np.zeros(shape), np.zeros(shape)
     u[box], v[box] = u_box, v_box
     return u, v
 

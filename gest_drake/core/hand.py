@@ -489,11 +489,7 @@ class HandTracker:
             if person is None or not self._prior_released(state.best, energy, seeds, height):
                 fmap *= prior_rows[:, None]
                 fmap *= prior_cols[None, :]
-        fmap += np.float32(c.eta) * prob
-        fmap -= np.float32(c.eta)
-        # outside the image: neither target nor other
-        fmap_flat = cv2.copyMakeBorder(fmap, geo.pad, geo.pad, geo.pad, geo.pad, cv2.BORDER_CONSTANT,
-                                       value=0.0).ravel()
+        fmap_flat = self._padded_fitness_map(fmap, prob, geo)
 
         # 3. SSGA-1 population: warm start, re-seed on moving blobs (and at random before any frame)
         pop = state.population.copy()
@@ -608,17 +604,22 @@ class HandTracker:
         """``still_rescue``: the population's fittest template under the motion-only weight ``w = p E`` (Eq. 1
         with still_weight 0 and no tracking prior), if it passes the found test where ``best`` did not.
         Returns (template, mask, rows, cols, area, found); ``best`` and an empty mask when it does not."""
-        c = self.config
-        fmap = energy * prob
-        fmap += np.float32(c.eta) * prob
-        fmap -= np.float32(c.eta)
-        flat = cv2.copyMakeBorder(fmap, geo.pad, geo.pad, geo.pad, geo.pad, cv2.BORDER_CONSTANT, value=0.0).ravel()
+        flat = self._padded_fitness_map(energy * prob, prob, geo)
         moving = pop[int(np.argmax(self._fitness(pop, flat, geo)))].copy()
         mask, rows, cols = self._hand_mask(moving, prob, grey)
         area = int(mask.sum())
         if not self._found(moving, mask, rows, cols, area, energy, persistence, state, tracking):
             return best, mask, rows, cols, 0, False
         return moving, mask, rows, cols, area, True
+
+    def _padded_fitness_map(self, weight: np.ndarray, prob: np.ndarray, geo) -> np.ndarray:
+        """Eq. 1's per-pixel fitness ``w - eta (1 - p)`` of the target weight ``weight`` (H x W float32, changed
+        in place) and target probability ``prob``, padded by ``geo.pad`` with zeros (outside the image:
+        neither target nor other) and flattened, as SSGA-1's template sums read it."""
+        eta = np.float32(self.config.eta)
+        weight += eta * prob
+        weight -= eta
+        return cv2.copyMakeBorder(weight, geo.pad, geo.pad, geo.pad, geo.pad, cv2.BORDER_CONSTANT, value=0.0).ravel()
 
     def _prior_released(self, best: np.ndarray, energy: np.ndarray, seeds: np.ndarray, height: int) -> bool:
         """Whether the tracking prior is let go this frame: the previous best template's box has a mean motion

@@ -72,7 +72,9 @@ DEFAULT = Preset("default", "the papers' features plus motion, position, size, p
                  # dataset it raised the visuo-motor indicator mean from 60 to 82 (0.5: 75, 0.2: 83,
                  # at the price of more lag)
                  visuomotor_smoothing=0.3, snn_clock_hz=CLOCK_HZ,
-                 # SOM_COMMITTEE_NOTE
+                 # 15 SOMs vote (ours): with one, the SOM seed alone moved the synthetic-only model's real-clip
+                 # verdicts from 0 to 6 of 8 (README "Recognition of the shared real clips"); 15 was chosen
+                 # there, on the shared real clips
                  som_committee=15)
 PAPER = Preset("paper", "Eq. 4 histogram, GRNN sigma 1 and the SOM on the SNN pulse sums, as in the papers",
                paper_features=True, grnn_sigma=1.0,  # seed 000 sec. 2.2.3: "a smoothing factor of 1"

@@ -116,10 +116,11 @@ def compare(found: np.ndarray, centroid: np.ndarray, face_known: np.ndarray, tru
     on_face = found & visible & ~within & (face_distance <= 0.5 * face_width)
     hand = np.asarray(truth["hand_px"], float)
     half = max(int(round(0.5 * fps)), 1)
-    moving = np.zeros(len(hand), bool)
-    for k in range(len(hand)):
-        window = hand[max(k - half, 0):k + half + 1]
-        moving[k] = np.hypot(*(window - hand[k]).T).max() > 0.5 * size[k]
+    # each frame's window of frames k - half .. k + half, the ends padded with the first / last frame (already
+    # in the shortened windows there, so the farthest point is the same)
+    padded = np.pad(hand, ((half, half), (0, 0)), mode="edge")
+    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1, axis=0)  # (T, 2, window)
+    moving = np.hypot(*(windows - hand[:, :, None]).transpose(1, 0, 2)).max(axis=1) > 0.5 * size
     return TakeTrack(found & visible, within, on_face, visible, np.asarray(face_known, bool), moving & visible)
 
 

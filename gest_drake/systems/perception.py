@@ -78,9 +78,7 @@ class FlowField:
 
     def _whole(self) -> tuple[np.ndarray, np.ndarray]:
         if self._full is None:
-            u, v = np.zeros(self.mask.shape), np.zeros(self.mask.shape)
-            u[self.box], v[self.box] = self.u_box, self.v_box
-            self._full = (u, v)
+            self._full = flow_core.whole_field(self.box, self.u_box, self.v_box, self.mask.shape)
         return self._full
 
     @property
